@@ -8,16 +8,16 @@ import pytest
 
 from cuffguard.adapters.fake import FakeAdapter, FakeConfig
 from cuffguard.bus import codec, keys
+from cuffguard.bus.connection import BusConfig, open_connection
 from cuffguard.bus.messages import DeviceInfo, RobotCmd, ShoulderAngles
-from cuffguard.bus.session import BusConfig, open_session
 from tests.helpers import wait_for
 
 pytestmark = pytest.mark.integration
 
 
 def test_fake_adapter_lives_answers_publishes_and_counts_bad_commands(zenoh_endpoint: str) -> None:
-    with open_session(BusConfig(listen=(zenoh_endpoint,))) as server, \
-            open_session(BusConfig(connect=(zenoh_endpoint,))) as device_side:
+    with open_connection(BusConfig(listen=(zenoh_endpoint,))) as server, \
+            open_connection(BusConfig(connect=(zenoh_endpoint,))) as device_side:
         alive: list[str] = []
         angles: list[ShoulderAngles] = []
         live_sub = server.liveliness().declare_subscriber(keys.ALL_ALIVE, lambda s: alive.append(str(s.kind)),

@@ -15,6 +15,9 @@ def test_page_lists_the_device_and_the_dot_moves(server, browser) -> None:  # no
     try:
         wait_for(lambda: server.devices().get("synth-browser", {}).get("online"), timeout_s=20,
                  what="device online")
+        # Devices need a signed-in user: reuse the fixture's API session cookie in the browser.
+        browser.add_cookies([{"name": "cg_session", "value": server.client.cookies["cg_session"],
+                              "url": server.base_url, "httpOnly": True, "sameSite": "Strict"}])
         page = browser.new_page()
         page.goto(server.base_url + "/?device=synth-browser")
         item = page.locator('#devices li[data-device="synth-browser"]')

@@ -73,7 +73,7 @@ def test_key_table_matches() -> None:
 
 def _ts_interfaces() -> dict[str, dict[str, tuple[bool, str]]]:
     out = {}
-    for schema_name, body in re.findall(r"/\*\* schema: (\w+) \*/\s*export interface \w+ \{(.*?)\n\}", TS, re.S):
+    for schema_name, body in re.findall(r"/\*\* schema: ([\w.]+) \*/\s*export interface \w+ \{(.*?)\n\}", TS, re.S):
         fields = {}
         for name, optional, ts_type in re.findall(r"^\s+(\w+)(\??): (.+);$", body, re.M):
             fields[name] = (optional == "?", ts_type.strip())
@@ -81,10 +81,12 @@ def _ts_interfaces() -> dict[str, dict[str, tuple[bool, str]]]:
     return out
 
 
-def _ts_matches(ts_type: str, prop: dict) -> bool:
-    parts = {p.strip() for p in ts_type.split("|")}
+def _ts_parts(prop: dict) -> set[str]:
+    """The TypeScript union members a schema node must be written as (nested arrays and objects too)."""
     if "const" in prop:
-        return parts == {json.dumps(prop["const"])}
+        return {json.dumps(prop["const"])}
+    if "anyOf" in prop or "oneOf" in prop:
+        return set().union(*(_ts_parts(p) for p in prop.get("anyOf", prop.get("oneOf"))))
     expected: set[str] = set()
     for t in _schema_types(prop):
         if t == "null":
@@ -92,19 +94,69 @@ def _ts_matches(ts_type: str, prop: dict) -> bool:
         elif t == "string" and prop.get("contentEncoding") == "binary":
             expected.add("Uint8Array")
         elif t == "string" and "enum" in prop:
-            expected |= {json.dumps(e) for e in prop["enum"]}
+            expected |= {json.dumps(e) for e in prop["enum"] if e is not None}
         elif t == "array":
-            expected.add({"number": "number[]", "string": "string[]"}[prop["items"]["type"]])
+            item = " | ".join(sorted(_ts_parts(prop["items"])))
+            expected.add(f"({item})[]" if "|" in item else f"{item}[]")
+        elif t == "object":
+            expected.add(_ts_object(prop))
         else:
             expected.add({"integer": "number", "number": "number", "boolean": "boolean", "string": "string"}[t])
-    return parts == expected
+    return expected
+
+
+def _ts_object(prop: dict) -> str:
+    props, extra = prop.get("properties", {}), prop.get("additionalProperties")
+    if not props:
+        return f"Record<string, {' | '.join(sorted(_ts_parts(extra)))}>" if isinstance(extra, dict) \
+            else "Record<string, unknown>"
+    req = set(prop.get("required", []))
+    return "{ " + "; ".join(f"{n}{'' if n in req else '?'}: {' | '.join(sorted(_ts_parts(p)))}"
+                            for n, p in props.items()) + " }"
+
+
+def _split_union(ts_type: str) -> set[str]:
+    """Split a TypeScript union at its top level only (not inside (), {} or <>)."""
+    parts, depth, cur = set(), 0, ""
+    for ch in ts_type:
+        depth += ch in "({<" and 1 or (ch in ")}>" and -1 or 0)
+        if ch == "|" and depth == 0:
+            parts.add(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    return parts | {cur.strip()}
+
+
+def _normal(ts_type: str) -> str:
+    """Sort the members of nested unions so their order does not matter."""
+    return re.sub(r"(?<=[(<:]) ?([^(){}<>;]*\|[^(){}<>;]*?)(?=[)>;}])",
+                  lambda m: " " * m.group(0).startswith(" ") + " | ".join(sorted(_split_union(m.group(1)))),
+                  ts_type)
+
+
+def _ts_matches(ts_type: str, prop: dict) -> bool:
+    return {_normal(p) for p in _split_union(ts_type)} == {_normal(p) for p in _ts_parts(prop)}
+
+
+def _objects(name: str) -> dict[str, dict]:
+    """The object schemas in one file: itself, or each ``oneOf`` variant as ``name.<type const>``."""
+    schema = SCHEMAS[name]
+    if "properties" in schema:
+        return {name: schema}
+    return {f"{name}.{v['properties']['type']['const']}": v for v in schema["oneOf"]}
 
 
 @pytest.mark.parametrize("name", sorted(SCHEMAS))
 def test_typescript_types_match_schema(name: str) -> None:
+    for marker, schema in _objects(name).items():
+        _check_interface(marker, schema)
+
+
+def _check_interface(name: str, schema: dict) -> None:
     ts = _ts_interfaces()
     assert name in ts, f"web/src/contracts.ts has no interface marked 'schema: {name}'"
-    props, required = SCHEMAS[name]["properties"], set(SCHEMAS[name]["required"])
+    props, required = schema["properties"], set(schema["required"])
     assert set(ts[name]) == set(props)
     for field, (optional, ts_type) in ts[name].items():
         assert optional == (field not in required), field

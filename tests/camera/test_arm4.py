@@ -40,7 +40,7 @@ def test_static_horizontal_arm_matches_closed_form(sex, held):
     tau = a.rnea(q, np.zeros(4), np.zeros(4), [G, 0, 0])
     ua, la, hd = p.upper_arm, p.forearm, p.hand
     closed = G * (ua.mass_kg * ua.com_from_proximal_m + la.mass_kg * (0.31 + la.com_from_proximal_m)
-                  + (hd.mass_kg + held) * (0.56 + hd.com_from_proximal_m))
+                  + hd.mass_kg * (0.56 + hd.com_from_proximal_m))  # hand mass includes the held weight
     assert shoulder_torque(tau) == pytest.approx(closed, rel=1e-9)
     assert abs(tau[0]) == pytest.approx(closed, rel=1e-9)  # all of it about the flexion axis z0
 

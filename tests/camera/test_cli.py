@@ -17,7 +17,7 @@ def recording(tmp_path_factory):
     d = tmp_path_factory.mktemp("cam")
     syn = pointing_protocol(duration_s=90.0, rate_hz=50.0, noise_m=0.003)
     rec = syn.recording
-    rec.joints["SpineMid"][10] = np.nan  # one broken frame
+    rec.joints["SpineShoulder"][10] = np.nan  # one broken frame
     rec.joints["ElbowRight"][20] = rec.joints["ShoulderRight"][20]  # one collapsed (untracked) arm
     write_skeleton_csv(d / "rec.csv", rec)
     write_skeleton_jsonl(d / "rec.jsonl", rec)
@@ -39,11 +39,13 @@ def test_analyze_skeleton_writes_the_columns(recording, capsys):
     assert "2 skipped" in err and "T_max 55.0" in err
 
 
-def test_analyze_jsonl_matches_csv_and_default_tmax(recording, capsys):
+def test_analyze_jsonl_matches_csv_and_tmax_is_required(recording, capsys):
     a, b = recording / "a.csv", recording / "b.csv"
-    main(["analyze", "skeleton", str(recording / "rec.csv"), "--out", str(a), "--no-progress"])
-    main(["analyze", "skeleton", str(recording / "rec.jsonl"), "--out", str(b), "--no-progress"])
-    assert "population default" in capsys.readouterr().err
+    assert main(["analyze", "skeleton", str(recording / "rec.csv"), "--out", str(a), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--tmax-nm" in err and "arm hanging" in err and not a.exists()
+    main(["analyze", "skeleton", str(recording / "rec.csv"), "--out", str(a), "--no-progress", "--tmax-nm", "50"])
+    main(["analyze", "skeleton", str(recording / "rec.jsonl"), "--out", str(b), "--no-progress", "--tmax-nm", "50"])
     ca, cb = read_analysis_csv(a), read_analysis_csv(b)
     assert np.allclose(ca["mf_pct"], cb["mf_pct"], atol=1e-4)
 
@@ -66,7 +68,7 @@ def test_analyze_with_z_up_matches_y_up(tmp_path):
 def test_analyze_missing_joint_is_a_usage_error(tmp_path, capsys):
     p = tmp_path / "bad.csv"
     p.write_text("t,ShoulderRight_x,ShoulderRight_y,ShoulderRight_z\n0,0,0,0\n")
-    assert main(["analyze", "skeleton", str(p)]) == 2
+    assert main(["analyze", "skeleton", str(p), "--tmax-nm", "50"]) == 2
     assert "ElbowRight" in capsys.readouterr().err
 
 
@@ -92,3 +94,36 @@ def test_bench_camera_runs(capsys):
     assert main(["bench", "camera", "--duration-s", "5", "--repeats", "1", "--json"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["frames"] == 250 and res["frames_per_s"] > 0
+
+
+def test_strength_hold_defaults_to_jangs_weight_and_says_so(tmp_path, capsys):
+    from cuffguard.recordings.synthetic import Body, isometric_hold
+
+    body = Body(upper_arm_m=0.30, forearm_m=0.25, hand_m=0.18)
+    write_skeleton_csv(tmp_path / "hold.csv", isometric_hold(20.0, 30.0, body, elbow_flexion_deg=0.0).recording)
+    lengths = ["--upper-arm-m", "0.30", "--forearm-m", "0.25", "--hand-m", "0.18", "--mass-kg", "62"]
+    results = {}
+    for sex, extra in (("female", []), ("male", []), ("female", ["--held-kg", "0"])):
+        assert main(["strength", "hold", "--skeleton", str(tmp_path / "hold.csv"), "--sex", sex,
+                     "--endurance-s", "120", "--json", *lengths, *extra]) == 0
+        captured = capsys.readouterr()
+        results[(sex, bool(extra))] = json.loads(captured.out)
+        assert ("held weight" in captured.err) == (not extra)
+    assert results[("female", False)]["held_kg"] == 1.36 and results[("male", False)]["held_kg"] == 2.27
+    assert results[("female", True)]["held_kg"] == 0.0
+    # the weight at 0.30 + 0.25 + 0.3427·0.18 m from the shoulder adds its moment to T_avg
+    extra_moment = 9.80655 * 1.36 * (0.55 + 0.3427 * 0.18)
+    assert results[("female", False)]["tavg_nm"] - results[("female", True)]["tavg_nm"] == pytest.approx(
+        extra_moment, rel=1e-6)
+
+
+def test_analyze_reports_ce_per_rating_period(recording, tmp_path):
+    write_ratings(tmp_path / "r.csv", np.array([20.0, 40.0, 60.0]), np.array([1.0, 2.0, 3.0]))
+    out, periods = tmp_path / "o.csv", tmp_path / "p.csv"
+    assert main(["analyze", "skeleton", str(recording / "rec.csv"), "--tmax-nm", "20", "--out", str(out),
+                 "--ratings", str(tmp_path / "r.csv"), "--periods-out", str(periods), "--no-progress"]) == 0
+    cols, table = read_analysis_csv(out), np.genfromtxt(periods, delimiter=",", names=True)
+    assert table["rating_t_s"].tolist() == [20.0, 40.0, 60.0] and table["borg"].tolist() == [1.0, 2.0, 3.0]
+    second = (cols["t_s"] > 20.0) & (cols["t_s"] <= 40.0)
+    assert table["ce_mean_pct"][1] == pytest.approx(cols["ce_pct"][second].mean(), rel=1e-5)
+    assert table["borg_from_ce"] == pytest.approx(0.1 * table["ce_mean_pct"])

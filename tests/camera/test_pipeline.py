@@ -10,7 +10,7 @@ from cuffguard.fatigue.strength import mathiassen_endurance_s, tmax_from_hold
 from cuffguard.recordings.synthetic import Body, isometric_hold, pointing_protocol
 
 
-def _closed_form_straight_arm(p, g=9.81):
+def _closed_form_straight_arm(p, g=9.80655):
     return g * p.total_mass_kg * p.straight_arm_com_m()
 
 
@@ -46,23 +46,30 @@ def test_heading_and_side_do_not_change_torque():
     assert np.allclose(res_left.torque.shoulder_torque_nm, base.torque.shoulder_torque_nm, atol=1e-9)
 
 
-def test_noise_is_tamed_by_the_filter():
+def _lengths(**kw):
+    return CameraConfig(tmax_nm=60.0, upper_arm_m=0.33, forearm_m=0.26, hand_m=0.19, **kw)
+
+
+def test_noise_raw_reference_angles_versus_the_smoothing_options():
+    # The reference computation differentiates raw angles: 5 mm joint noise biases T upwards. The
+    # named options smooth the angles first (docs/validation.md has the figures).
     clean = pointing_protocol(60.0, 50.0)
     noisy = pointing_protocol(60.0, 50.0, noise_m=0.005, seed=4)
-    cfg = CameraConfig(tmax_nm=60.0, upper_arm_m=0.33, forearm_m=0.26, hand_m=0.19)
-    ref = run(clean.recording.t, clean.recording.joints, cfg).torque.shoulder_torque_nm
-    filt = run(noisy.recording.t, noisy.recording.joints, cfg).torque.shoulder_torque_nm
-    raw_cfg = CameraConfig(tmax_nm=60.0, upper_arm_m=0.33, forearm_m=0.26, hand_m=0.19, filters=FilterConfig(1, 1))
-    raw = run(noisy.recording.t, noisy.recording.joints, raw_cfg).torque.shoulder_torque_nm
-    err_f, err_raw = np.sqrt(np.mean((filt - ref) ** 2)), np.sqrt(np.mean((raw - ref) ** 2))
-    assert err_f < 0.3 * err_raw
-    assert err_f < 1.5  # N·m, against a mean torque of about 10 N·m
+    err, bias = {}, {}
+    for mode in ("reference", "smoothed", "zero_phase"):
+        cfg = _lengths(filters=FilterConfig(mode=mode))
+        ref = run(clean.recording.t, clean.recording.joints, cfg).torque.shoulder_torque_nm
+        got = run(noisy.recording.t, noisy.recording.joints, cfg).torque.shoulder_torque_nm
+        err[mode], bias[mode] = np.sqrt(np.mean((got - ref) ** 2)), got.mean() - ref.mean()
+    assert bias["reference"] > 1.0  # N·m on a mean of about 12.6 N·m
+    assert err["smoothed"] < 0.1 * err["reference"] and err["zero_phase"] < 0.1 * err["reference"]
+    assert err["zero_phase"] < 0.5 and abs(bias["smoothed"]) < 0.2
 
 
 @pytest.mark.parametrize("flex_deg", [0.0, 5.0])
-def test_noisy_straight_arm_hold_stays_near_the_static_torque(flex_deg):
+def test_noisy_straight_arm_hold_with_smoothed_angles_stays_near_the_static_torque(flex_deg):
     # The elbow singularity: without the held q3 this case read 45 N·m mean / 219 N·m peaks.
-    cfg = CameraConfig(tmax_nm=60.0, held_kg=2.27, upper_arm_m=0.33, forearm_m=0.26, hand_m=0.19)
+    cfg = _lengths(held_kg=2.27, filters=FilterConfig(mode="smoothed"))
     clean = isometric_hold(30.0, 50.0, elbow_flexion_deg=flex_deg)
     noisy = isometric_hold(30.0, 50.0, elbow_flexion_deg=flex_deg, noise_m=0.005, seed=1)
     ref = run(clean.recording.t, clean.recording.joints, cfg).torque.shoulder_torque_nm
@@ -87,8 +94,11 @@ def test_strength_round_trip_from_a_synthetic_hold():
 def test_missing_joint_and_bad_tmax():
     syn = pointing_protocol(2.0, 50.0)
     joints = dict(syn.recording.joints)
-    del joints["SpineMid"], joints["WristRight"], joints["HandRight"]
-    with pytest.raises(ValueError, match="SpineMid"):
+    del joints["SpineShoulder"], joints["WristRight"], joints["HandRight"]
+    with pytest.raises(ValueError, match=r"SpineShoulder, HandRight|HandRight, SpineShoulder"):
         check_joints("right", joints)
+    del joints["SpineMid"]
+    with pytest.raises(ValueError, match="SpineMid"):
+        check_joints(CameraConfig(frame_mode="trunk"), joints)
     with pytest.raises(ValueError, match="T_max"):
         run(syn.recording.t, syn.recording.joints, CameraConfig(tmax_nm=None))

@@ -23,15 +23,30 @@ def test_link4_combination_is_mass_weighted_and_parallel_axis_on_transverse_axes
     p = arm_params("male", 80.0, 0.33, 0.26, 0.19, held_kg=2.27)
     la, hd = p.forearm, p.hand
     d_la, d_h = -(0.26 - la.com_from_proximal_m), hd.com_from_proximal_m
-    m4 = la.mass_kg + hd.mass_kg + 2.27
-    d4 = (d_la * la.mass_kg + d_h * (hd.mass_kg + 2.27)) / m4
+    assert hd.mass_kg == pytest.approx(80.0 * 0.0061 + 2.27)  # held weight added to the hand
+    m4 = la.mass_kg + hd.mass_kg
+    d4 = (d_la * la.mass_kg + d_h * hd.mass_kg) / m4
     assert p.link4_mass == pytest.approx(m4)
     assert p.link4_com == pytest.approx((d4, 0.0, 0.0))
-    shift = la.mass_kg * (d4 - d_la) ** 2 + (hd.mass_kg + 2.27) * (d4 - d_h) ** 2
+    shift = la.mass_kg * (d4 - d_la) ** 2 + hd.mass_kg * (d4 - d_h) ** 2
     long4, sag4, trans4 = p.link4_inertia
     assert long4 == pytest.approx(la.inertia_com[2] + hd.inertia_com[2])  # no offset term about x4
     assert sag4 == pytest.approx(la.inertia_com[0] + hd.inertia_com[0] + shift)
     assert trans4 == pytest.approx(la.inertia_com[1] + hd.inertia_com[1] + shift)
+
+
+@pytest.mark.parametrize("sex,com,radii", [("male", 0.3624, (0.288, 0.235, 0.184)),
+                                           ("female", 0.3427, (0.244, 0.208, 0.154))])
+def test_hand_measured_to_the_fingertip_is_the_default(sex, com, radii):
+    # Jang et al.'s reference implementation: De Leva's hand to the dactylion.
+    hd = segment(sex, "hand", 70.0, 0.19)
+    assert hd.com_from_proximal_m == pytest.approx(0.19 * com)
+    assert hd.inertia_com == pytest.approx(tuple(hd.mass_kg * (0.19 * r) ** 2 for r in radii))
+    met3 = segment(sex, "hand", 70.0, 0.19, hand_to="met3")
+    assert met3.com_from_proximal_m == pytest.approx(0.19 * DE_LEVA_1996[(sex, "hand")].com)
+    assert met3.mass_kg == hd.mass_kg
+    with pytest.raises(ValueError, match="hand_to"):
+        segment(sex, "hand", 70.0, 0.19, hand_to="palm")
 
 
 def test_link3_frame_at_elbow_pointing_to_shoulder():

@@ -14,7 +14,6 @@ from cuffguard.fatigue.strength import (
     MATHIASSEN_A_MIN,
     hold_mean_torque,
     mathiassen_endurance_s,
-    population_tmax,
     tmax_direct,
     tmax_from_hold,
 )
@@ -51,13 +50,23 @@ def test_tmax_direct_closed_form():
         tmax_direct(-1.0, p)
 
 
-def test_hold_mean_torque_and_population_default():
+def test_hold_mean_torque():
     t = np.linspace(0, 10, 101)
     assert hold_mean_torque(t, 2 * t) == pytest.approx(10.0)
     assert hold_mean_torque(t, 2 * t, 0.0, 5.0) == pytest.approx(5.0)
-    assert population_tmax("female") < population_tmax("male")
-    with pytest.raises(ValueError):
-        population_tmax("x")
+
+
+def test_direct_tmax_ignores_a_held_weight():
+    bare = arm_params("male", 75.0, 0.3, 0.25, 0.19)
+    held = arm_params("male", 75.0, 0.3, 0.25, 0.19, held_kg=2.27)
+    assert tmax_direct(50.0, held) == pytest.approx(tmax_direct(50.0, bare), rel=1e-12)
+
+
+def test_no_population_tmax_default():
+    import cuffguard.fatigue.strength as strength
+
+    # The only population figures at hand were measured with the arm hanging: none is offered.
+    assert not hasattr(strength, "population_tmax") and not hasattr(strength, "POPULATION_TMAX_NM")
 
 
 @given(st.floats(0.0, 15.0))

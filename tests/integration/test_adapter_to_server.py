@@ -12,7 +12,7 @@ import time
 import pytest
 import websockets
 
-from cuffguard.bus.session import BusConfig, open_session
+from cuffguard.bus.connection import BusConfig, open_connection
 from tests.helpers import stop_process, wait_for
 
 pytestmark = pytest.mark.integration
@@ -50,7 +50,8 @@ def test_websocket_streams_newest_state(server) -> None:
     adapter = server.start_adapter("synthetic", "synth-ws", "--rate-hz", "200")
     try:
         wait_for(lambda: server.devices().get("synth-ws", {}).get("online"), timeout_s=20, what="synth-ws online")
-        frames = asyncio.run(_collect(server.base_url.replace("http", "ws") + "/api/v1/devices/synth-ws/live", 40))
+        frames = asyncio.run(_collect(server.base_url.replace("http", "ws") + "/api/v1/devices/synth-ws/live", 40,
+                                     server.ws_headers()))
     finally:
         stop_process(adapter)
     seqs = [f["seq"] for f in frames]
@@ -61,9 +62,9 @@ def test_websocket_streams_newest_state(server) -> None:
     assert len({tuple(f["angles_rad"]) for f in frames}) > 10, "the angles move"
 
 
-async def _collect(url: str, n: int) -> list[dict]:
+async def _collect(url: str, n: int, headers: dict[str, str]) -> list[dict]:
     out = []
-    async with websockets.connect(url) as ws:
+    async with websockets.connect(url, additional_headers=headers) as ws:
         while len(out) < n:
             out.append(json.loads(await asyncio.wait_for(ws.recv(), timeout=10)))
     return out
@@ -71,7 +72,8 @@ async def _collect(url: str, n: int) -> list[dict]:
 
 def test_unknown_device_websocket_gets_an_error(server) -> None:
     async def go() -> tuple[dict, int]:
-        async with websockets.connect(server.base_url.replace("http", "ws") + "/api/v1/devices/nobody/live") as ws:
+        async with websockets.connect(server.base_url.replace("http", "ws") + "/api/v1/devices/nobody/live",
+                                      additional_headers=server.ws_headers()) as ws:
             first = json.loads(await ws.recv())
             try:
                 await ws.recv()
@@ -86,7 +88,7 @@ def test_unknown_device_websocket_gets_an_error(server) -> None:
 
 def test_malformed_payloads_are_counted_not_fatal(server) -> None:
     before = server.get("/api/v1/health").json()["rejected_payloads"]
-    with open_session(BusConfig(connect=(server.zenoh_endpoint,))) as session:
+    with open_connection(BusConfig(connect=(server.zenoh_endpoint,))) as session:
         pub = session.declare_publisher("cuffguard/device/garbage-1/angles")
         wait_for(lambda: pub.matching_status.matching, what="publisher matched")
         for payload in (b"\x00\x01junk", b"", b"\x93\x01\x02\x03"):
@@ -104,7 +106,8 @@ def test_robot_device_gets_shoulder_angles_from_its_flange_pose(server) -> None:
     try:
         wait_for(lambda: server.devices().get("kuka-it", {}).get("kind") == "robot", timeout_s=30,
                  what="robot device with its kind")
-        frames = asyncio.run(_collect(server.base_url.replace("http", "ws") + "/api/v1/devices/kuka-it/live", 20))
+        frames = asyncio.run(_collect(server.base_url.replace("http", "ws") + "/api/v1/devices/kuka-it/live", 20,
+                                     server.ws_headers()))
     finally:
         stop_process(adapter)
     angles = [f["angles_rad"] for f in frames if f["angles_rad"] is not None]

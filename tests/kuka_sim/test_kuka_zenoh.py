@@ -12,8 +12,8 @@ import pytest
 
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.bus import codec, keys
+from cuffguard.bus.connection import BusConfig, open_connection
 from cuffguard.bus.messages import PoseIntent, RobotCmd, RobotState
-from cuffguard.bus.session import BusConfig, open_session
 from tests.conftest import free_port
 from tests.helpers import stop_process, wait_for
 
@@ -40,7 +40,7 @@ def test_adapter_publishes_decodable_states_at_rate_and_obeys_the_heartbeat() ->
         with lock:
             return states[-1] if states else None
 
-    with open_session(BusConfig(listen=(endpoint,))) as session:
+    with open_connection(BusConfig(listen=(endpoint,))) as session:
         sub = session.declare_subscriber(keys.key("robot_state", device), on_state)
         alive = session.liveliness().declare_subscriber(keys.key("alive", device), lambda s: None, history=True)
         cmd_pub = session.declare_publisher(keys.key("robot_cmd", device))

@@ -5,22 +5,58 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import AsyncIterator
+from pathlib import Path
 
 from fastapi import FastAPI
-from fastapi.responses import HTMLResponse
+from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
 from cuffguard import __version__
-from cuffguard.api.routes import devices, health
+from cuffguard.api.routes import audit, auth, devices, health, patients, play, users, viz
+from cuffguard.api.routes import sessions as sessions_routes
+from cuffguard.api.security import LoginRateLimiter
 from cuffguard.api.settings import Settings
-from cuffguard.bus.session import open_session
+from cuffguard.bus.connection import open_connection
 from cuffguard.session.device_hub import DeviceHub
+from cuffguard.session.manager import SessionManager
+from cuffguard.session.models import ModelStore
 from cuffguard.store.db import Database
 from cuffguard.store.devices import DeviceRepository
 
 _NO_WEB = """<!doctype html><title>CuffGuard</title><p>The web UI is not built: run <code>make run</code>
 (or <code>cd web &amp;&amp; npm ci &amp;&amp; npm run build</code>).
 The API is at <a href="/docs">/docs</a>.</p>"""
+
+
+def _start_viz(settings: Settings) -> object | None:
+    """The 3D view's viser server (imported here: viser is a heavy import), or None when disabled."""
+    if not settings.viz:
+        return None
+    from cuffguard.viz.server import VizServer
+
+    return VizServer(host="127.0.0.1", port=0).start()
+
+
+#: The web app's routes (history API): each answers its surface's HTML, the page routes itself.
+_DASHBOARD_ROUTES = ("/login", "/patients", "/patients/{patient_id}", "/sessions/{session_id}",
+                     "/sessions/{session_id}/report", "/devices")
+
+
+def _add_spa_routes(app: FastAPI, web_dir: Path) -> None:
+    """Serve ``index.html`` (dashboard) or ``play.html`` (patient game) for the app's routes, so a
+    reload or a shared link works; /api/* and the built assets are left to their own routes."""
+    headers = {"Cache-Control": "no-cache"}
+
+    def dashboard() -> FileResponse:
+        return FileResponse(web_dir / "index.html", headers=headers)
+
+    def play_page() -> FileResponse:
+        page = web_dir / "play.html"
+        return FileResponse(page if page.is_file() else web_dir / "index.html", headers=headers)
+
+    for path in _DASHBOARD_ROUTES:
+        app.add_api_route(path, dashboard, methods=["GET"], include_in_schema=False)
+    app.add_api_route("/play/{token}", play_page, methods=["GET"], include_in_schema=False)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -30,13 +66,22 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         db = Database(settings.db_path)
         try:
-            with open_session(settings.bus) as session:
+            with open_connection(settings.bus) as session:
                 hub = DeviceHub(session, DeviceRepository(db), silence_s=settings.device_silence_s)
                 hub.start()
+                models = ModelStore(settings.grid_resolution_deg)
+                models.start()  # the static force grid loads (or builds) in the background
+                sessions = SessionManager(db, hub, models)
+                sessions.recover()  # running/paused sessions of a dead server → interrupted
                 app.state.settings, app.state.db, app.state.hub = settings, db, hub
+                app.state.sessions = sessions
+                app.state.viz = _start_viz(settings)  # 3D view (issue 14): loopback viser, proxied at /viz/
                 try:
                     yield
                 finally:
+                    if app.state.viz is not None:
+                        app.state.viz.stop()
+                    sessions.close()
                     hub.close()
         finally:
             db.close()
@@ -44,7 +89,14 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app = FastAPI(title="CuffGuard", version=__version__, lifespan=lifespan)
     app.include_router(health.router, prefix="/api/v1")
     app.include_router(devices.router, prefix="/api/v1")
+    for router in (auth.router, users.router, patients.router, audit.router):  # accounts (issue 9)
+        app.include_router(router, prefix="/api/v1")
+    for router in (sessions_routes.router, play.router):  # live sessions (issue 10)
+        app.include_router(router, prefix="/api/v1")
+    app.state.login_limiter = LoginRateLimiter()  # in memory, per process
+    app.include_router(viz.router)  # /viz/<session_id>/ (issue 14), before the web mount
     if (settings.web_dir / "index.html").is_file():
+        _add_spa_routes(app, settings.web_dir)
         app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="web")
     else:
         @app.get("/", response_class=HTMLResponse, include_in_schema=False)

@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> dict:
         write_skeleton_csv(path, syn.recording)
         for _ in range(max(1, args.repeats)):
             t0 = time.perf_counter()
-            rec = read_skeleton(path, required_joints("right"), optional=["HandRight", "HandTipRight"])
+            rec = read_skeleton(path, required_joints("right"), optional=["WristRight", "HandRight", "HandTipRight"])
             t1 = time.perf_counter()
             torque = shoulder_torque_series(rec.t, rec.joints, config)
             t2 = time.perf_counter()

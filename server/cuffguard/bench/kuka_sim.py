@@ -69,8 +69,8 @@ def _free_port() -> int:
 
 def _publish_rate(seconds: float, rate_hz: float) -> dict:
     from cuffguard.bus import codec, keys
+    from cuffguard.bus.connection import BusConfig, open_connection
     from cuffguard.bus.messages import RobotState
-    from cuffguard.bus.session import BusConfig, open_session
 
     endpoint = f"tcp/127.0.0.1:{_free_port()}"
     stamps: list[tuple[int, float]] = []
@@ -81,7 +81,7 @@ def _publish_rate(seconds: float, rate_hz: float) -> dict:
         with lock:
             stamps.append((msg.t_ns, msg.sim_time_s))
 
-    with open_session(BusConfig(listen=(endpoint,))) as session:
+    with open_connection(BusConfig(listen=(endpoint,))) as session:
         sub = session.declare_subscriber(keys.key("robot_state", "bench-kuka"), on_state)
         proc = subprocess.Popen([sys.executable, "-m", "cuffguard.cli", "adapter", "kuka-sim", "--id", "bench-kuka",
                                  "--rate-hz", str(rate_hz), "--connect", endpoint],

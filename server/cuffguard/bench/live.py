@@ -35,10 +35,35 @@ def _port() -> int:
         return s.getsockname()[1]
 
 
-def _get_json(url: str):
+def _get_json(url: str, cookies: dict | None = None):
     import httpx
 
-    return httpx.get(url, timeout=2.0).json()
+    headers = {"Cookie": f"cg_session={cookies['cg_session']}"} if cookies else None
+    return httpx.get(url, timeout=2.0, headers=headers).json()
+
+
+_BENCH_USER, _BENCH_PASSWORD = "bench@cuffguard.local", "bench-password-not-secret"
+
+
+def _bench_user(db_path: str) -> None:
+    """The account the benchmark signs in with (devices need a signed-in user)."""
+    from cuffguard.store.db import Database
+    from cuffguard.store.users import UserRepository
+
+    db = Database(db_path)
+    try:
+        UserRepository(db).create(_BENCH_USER, _BENCH_PASSWORD)
+    finally:
+        db.close()
+
+
+def _login(port: int) -> dict:
+    import httpx
+
+    r = httpx.post(f"http://127.0.0.1:{port}/api/v1/auth/login", timeout=10.0,
+                   json={"email": _BENCH_USER, "password": _BENCH_PASSWORD})
+    r.raise_for_status()
+    return {"cg_session": r.cookies["cg_session"]}
 
 
 def _wait(predicate, timeout_s: float, what: str) -> None:
@@ -53,10 +78,10 @@ def _wait(predicate, timeout_s: float, what: str) -> None:
     raise RuntimeError(f"timed out waiting for {what}")
 
 
-async def _client(url: str, seconds: float, out: list[float]) -> None:
+async def _client(url: str, seconds: float, out: list[float], cookies: dict) -> None:
     import websockets
 
-    async with websockets.connect(url) as ws:
+    async with websockets.connect(url, additional_headers={"Cookie": f"cg_session={cookies['cg_session']}"}) as ws:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             frame = json.loads(await asyncio.wait_for(ws.recv(), timeout=5))
@@ -75,20 +100,22 @@ def run(args: argparse.Namespace) -> dict:
     procs: list[subprocess.Popen] = []
     with tempfile.TemporaryDirectory() as tmp:
         try:
+            _bench_user(f"{tmp}/bench.db")
             procs.append(subprocess.Popen([*base, "server", "--port", str(port), "--listen", endpoint,
                                            "--db", f"{tmp}/bench.db", "--log-level", "warning"]))
             _wait(lambda: _get_json(f"http://127.0.0.1:{port}/api/v1/health")["status"] == "ok", 30, "server")
+            cookies = _login(port)
             ids = [f"bench-{i}" for i in range(args.streams)]
             for device_id in ids:
                 procs.append(subprocess.Popen([*base, "adapter", "synthetic", "--id", device_id, "--connect", endpoint,
                                                "--rate-hz", str(args.rate_hz)]))
-            _wait(lambda: sum(d["online"] for d in _get_json(f"http://127.0.0.1:{port}/api/v1/devices"))
+            _wait(lambda: sum(d["online"] for d in _get_json(f"http://127.0.0.1:{port}/api/v1/devices", cookies))
                   == args.streams, 60, "devices online")
             latencies: list[list[float]] = [[] for _ in ids]
 
             async def main() -> None:
-                await asyncio.gather(*(_client(f"ws://127.0.0.1:{port}/api/v1/devices/{d}/live", args.seconds, out)
-                                       for d, out in zip(ids, latencies, strict=True)))
+                await asyncio.gather(*(_client(f"ws://127.0.0.1:{port}/api/v1/devices/{d}/live", args.seconds, out,
+                                               cookies) for d, out in zip(ids, latencies, strict=True)))
 
             asyncio.run(main())
         finally:

@@ -49,8 +49,11 @@ DH_OFFSETS_ALPHAS: tuple[tuple[float, float], ...] = (
     (0.0, 0.0),
 )
 
-#: Standard gravity [m/s²] (the paper's 9.81).
+#: The paper's gravity [m/s²] (Appendix: 0v̇0 = [−9.81, 0, 0]).
 G = 9.81
+#: Gravity [m/s²] of Jang et al.'s reference implementation (CHI 2017 code release): the base
+#: acceleration 9.80655 m/s² along the frame-0 axis pointing down (sic; standard gravity is 9.80665).
+G_REFERENCE = 9.80655
 
 
 def _dh_fixed(d: float, a: float, alpha: float) -> pin.SE3:

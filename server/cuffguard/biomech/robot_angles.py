@@ -17,6 +17,14 @@ gives se = acos(−d_y) and pe = atan2(d_x, d_z); ar comes from the brace orient
 R_y(ar) = R_x(−se)ᵀ·R_y(pe)ᵀ·R_PH. At se = 0 (arm hanging) pe is undefined: we return pe = 0 and the
 whole twist in ar (the rotation itself is still exact).
 
+These (pe, se, ar) are *thorax* Euler angles, not the shoulder model's coordinates: the model's
+glenohumeral coordinates are relative to its ``scapula_offset`` frame with their own axes
+(:mod:`cuffguard.biomech.model_angles`, the one conversion). :func:`flange_to_angles` and
+:func:`angles_to_flange` therefore speak **model coordinates** (what the muscle level, the fatigue
+grid and the game use); :func:`humerus_rotation`, :func:`angles_from_rotation` and
+:func:`angles_from_direction_and_rotation` keep the thorax Euler angles (the virtual patient's joints),
+and :func:`thorax_angles_to_model_q` / :func:`model_q_to_thorax_angles` convert between the two.
+
 Geometry (:class:`BraceGeometry`): the shoulder frame P in the robot base B (rotation R_BP, GH
 position p_BP [m]), the brace/elbow frame E in the flange frame F (T_FE), and the F/T sensor frame
 in F. The elbow frame E has the axes of H at the elbow centre.
@@ -37,6 +45,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from cuffguard.biomech.model_angles import humerus_rotation_to_model_q, model_q_to_humerus_rotation
 
 _SE_SINGULAR = 1e-9
 #: Default set-up: patient facing the robot (P's x = −x_B, y = z_B, z = y_B), right GH centre 0.7 m in
@@ -179,15 +189,36 @@ def elbow_pose_in_shoulder(flange_pose: ArrayLike, geom: BraceGeometry) -> tuple
     return r_bp.T @ (p_be - p_bp), r_bp.T @ r_bf @ r_fe
 
 
-def flange_to_angles(flange_pose: ArrayLike, geom: BraceGeometry) -> NDArray[np.float64]:
-    """Shoulder angles (pe, se, ar) [rad] from the flange pose (position [m] + quaternion w x y z) in B."""
+def thorax_angles_to_model_q(angles: ArrayLike) -> NDArray[np.float64]:
+    """Model coordinates (plane_elv, shoulder_elv, axial_rot) [rad] of thorax Euler angles (pe, se, ar)."""
+    return humerus_rotation_to_model_q(humerus_rotation(angles))
+
+
+def model_q_to_thorax_angles(q: ArrayLike) -> NDArray[np.float64]:
+    """Thorax Euler angles (pe, se, ar) [rad] of model coordinates."""
+    return angles_from_rotation(model_q_to_humerus_rotation(q))
+
+
+def flange_to_thorax_angles(flange_pose: ArrayLike, geom: BraceGeometry) -> NDArray[np.float64]:
+    """Thorax Euler angles (pe, se, ar) [rad] from the flange pose (position [m] + quaternion w x y z) in B."""
     elbow, r_ph = elbow_pose_in_shoulder(flange_pose, geom)
     return angles_from_direction_and_rotation(elbow, r_ph)
 
 
+def flange_to_angles(flange_pose: ArrayLike, geom: BraceGeometry) -> NDArray[np.float64]:
+    """Model coordinates (plane_elv, shoulder_elv, axial_rot) [rad] from the flange pose in B.
+
+    From the brace orientation alone (R_PH is the thorax-relative humerus orientation), via
+    :func:`cuffguard.biomech.model_angles.humerus_rotation_to_model_q`.
+    """
+    _, r_ph = elbow_pose_in_shoulder(flange_pose, geom)
+    u, _, vt = np.linalg.svd(r_ph)  # re-orthonormalise (quaternion rounding)
+    return humerus_rotation_to_model_q(u @ vt)
+
+
 def angles_to_flange(angles: ArrayLike, geom: BraceGeometry) -> NDArray[np.float64]:
-    """The flange pose (position [m] + quaternion w x y z) in B that puts the brace at ``angles``."""
-    r_ph = humerus_rotation(angles)
+    """The flange pose (position [m] + quaternion w x y z) in B that puts the brace at model coordinates ``angles``."""
+    r_ph = model_q_to_humerus_rotation(angles)
     r_bp, p_bp, r_fe, p_fe = geom.arrays()
     r_be = r_bp @ r_ph
     p_be = p_bp + r_bp @ (r_ph @ np.array([0.0, -geom.humerus_m, 0.0]))

@@ -28,20 +28,27 @@ Jang 2017, Appendix ("Kinematic Analysis" and "Newton-Euler Inverse Dynamics"), 
   to the wrist: d_LA = −L_LA·(1 − L̄_LA), d_H = +L_H·L̄_H along x4, and
   m4 = m_LA + m_H, d4 = (d_LA·m_LA + d_H·m_H)/(m_LA + m_H).
 
+Hand measured to the fingertip. Jang measured the hand from the wrist to the tip of the third
+finger, and Jang et al.'s reference implementation (CHI 2017 code release) uses De Leva's hand
+parameters for that length (wrist → dactylion, De Leva 1996 Table 4, "hand (DAC)" column): CoM
+36.24 % (male) / 34.27 % (female) of the hand length from the wrist; radii of gyration
+(sagittal, transverse, longitudinal) 28.8 / 23.5 / 18.4 % (male), 24.4 / 20.8 / 15.4 % (female);
+masses as above. This is the default (``hand_to="fingertip"``); ``hand_to="met3"`` gives the
+MET3 row above for a hand measured to the knuckle.
+
 Choices where the paper is ambiguous (each is tested in ``tests/camera/test_segments.py``):
 
 1. The printed denominator of d4, ``m_LA + d_H·m_H``, is a typo for ``m_LA + m_H`` (a mass-weighted
-   mean must divide by the total mass).
+   mean must divide by the total mass) — as the reference implementation computes it.
 2. The printed combination puts the parallel-axis terms m(d4 − d)² on I_4y and I_4z and none on
    I_4x, while Table 3 maps I_4z onto x4, the longitudinal axis. Offsets along the long axis cannot
    change the moment about that axis, so we add the parallel-axis terms to the two transverse axes
    (sagittal → y4, transverse → z4) and sum the longitudinal moments plainly (→ x4). This only
    affects the dynamic part of the torque; the static part depends on masses and CoMs alone.
-3. A held weight (Jang's strength test: 2.27 kg male, 1.36 kg female) is a point mass at the hand
-   CoM, folded into link 4 with its own parallel-axis terms.
-4. De Leva's hand runs from the wrist to the 3rd metacarpophalangeal joint (MET3); Jang measured
-   the hand from the wrist to the tip of the third finger. We apply the fractions to whatever
-   hand length is given, as the paper's formula d_H = L_H·L̄_H does.
+3. A held weight (Jang's strength test: 2.27 kg male, 1.36 kg female) is added to the hand's mass
+   before link 4's CoM and inertia are formed, as the reference implementation does: the hand
+   segment carries m_H + m_held at the hand CoM, with its radii of gyration applied to that mass.
+   (Only the inertial terms could tell this from a point mass, and they vanish in a static hold.)
 """
 
 from __future__ import annotations
@@ -76,6 +83,15 @@ DE_LEVA_1996: dict[tuple[str, str], SegmentFractions] = {
     ("female", "forearm"): SegmentFractions(0.0138, 0.4559, 0.261, 0.257, 0.094),
     ("female", "hand"): SegmentFractions(0.0056, 0.7474, 0.531, 0.454, 0.335),
 }
+
+#: De Leva 1996 Table 4, hand from the wrist to the tip of the 3rd finger (dactylion), the
+#: parameters Jang et al.'s reference implementation (CHI 2017 code release) uses.
+DE_LEVA_1996_HAND_FINGERTIP: dict[str, SegmentFractions] = {
+    "male": SegmentFractions(0.0061, 0.3624, 0.288, 0.235, 0.184),
+    "female": SegmentFractions(0.0056, 0.3427, 0.244, 0.208, 0.154),
+}
+
+HandTo = Literal["fingertip", "met3"]
 
 
 @dataclass(frozen=True)
@@ -124,7 +140,8 @@ class ArmParams:
     def straight_arm_com_m(self) -> float:
         """Distance shoulder → CoM of the whole arm (and held weight) when the elbow is straight [m].
 
-        This is Jang's C in T_max,D (section "Exp. 1"); the held weight counts only if present.
+        This is Jang's C in T_max,D (section "Exp. 1"); the held weight counts only if present
+        (it is part of ``hand``).
         """
         lua = self.upper_arm_m
         along = self.link3_mass * self.upper_arm.com_from_proximal_m + self.link4_mass * (
@@ -138,9 +155,14 @@ def _check_positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be a positive finite number, got {value!r}")
 
 
-def fractions(sex: str, segment: str) -> SegmentFractions:
-    """The De Leva 1996 Table 4 row for ``sex`` ("male"/"female") and ``segment``."""
+def fractions(sex: str, segment: str, hand_to: HandTo = "fingertip") -> SegmentFractions:
+    """The De Leva 1996 Table 4 row for ``sex`` ("male"/"female") and ``segment``; the hand's row
+    depends on where its length is measured to (``hand_to``: "fingertip" or "met3")."""
+    if hand_to not in ("fingertip", "met3"):
+        raise ValueError(f"hand_to must be 'fingertip' or 'met3', got {hand_to!r}")
     try:
+        if segment == "hand" and hand_to == "fingertip":
+            return DE_LEVA_1996_HAND_FINGERTIP[sex]
         return DE_LEVA_1996[(sex, segment)]
     except KeyError:
         raise ValueError(
@@ -149,12 +171,14 @@ def fractions(sex: str, segment: str) -> SegmentFractions:
         ) from None
 
 
-def segment(sex: str, name: str, body_mass_kg: float, length_m: float) -> Segment:
-    """Mass, CoM distance and principal inertia of one segment (De Leva 1996, Table 4)."""
+def segment(sex: str, name: str, body_mass_kg: float, length_m: float, hand_to: HandTo = "fingertip",
+            added_kg: float = 0.0) -> Segment:
+    """Mass, CoM distance and principal inertia of one segment (De Leva 1996, Table 4); ``added_kg``
+    is added to the segment's mass before its inertia is formed (a held weight, for the hand)."""
     _check_positive("body_mass_kg", body_mass_kg)
     _check_positive(f"{name} length_m", length_m)
-    f = fractions(sex, name)
-    mass = body_mass_kg * f.mass
+    f = fractions(sex, name, hand_to)
+    mass = body_mass_kg * f.mass + added_kg
     inertia = tuple(mass * (length_m * r) ** 2 for r in (f.r_sagittal, f.r_transverse, f.r_longitudinal))
     return Segment(mass, length_m, length_m * f.com, inertia)  # type: ignore[arg-type]
 
@@ -166,13 +190,15 @@ def arm_params(
     forearm_m: float,
     hand_m: float,
     held_kg: float = 0.0,
+    hand_to: HandTo = "fingertip",
 ) -> ArmParams:
-    """Links 3 and 4 of Jang's Table 3 from body mass and measured segment lengths."""
+    """Links 3 and 4 of Jang's Table 3 from body mass and measured segment lengths; ``hand`` of the
+    result includes the held weight (choice 3 of the module docstring)."""
     if not np.isfinite(held_kg) or held_kg < 0.0:
         raise ValueError(f"held_kg must be ≥ 0, got {held_kg!r}")
     ua = segment(sex, "upper_arm", body_mass_kg, upper_arm_m)
     la = segment(sex, "forearm", body_mass_kg, forearm_m)
-    hd = segment(sex, "hand", body_mass_kg, hand_m)
+    hd = segment(sex, "hand", body_mass_kg, hand_m, hand_to, added_kg=float(held_kg))
 
     # Link 3: frame at the elbow, +y3 towards the shoulder (Table 3, S3 = [0, d_UA, 0]).
     d_ua = upper_arm_m - ua.com_from_proximal_m
@@ -182,11 +208,9 @@ def arm_params(
     # Link 4: frame at the wrist, +x4 from the elbow to the wrist (Table 3, S4 = [d4, 0, 0]).
     d_la = -(forearm_m - la.com_from_proximal_m)
     d_h = hd.com_from_proximal_m
-    masses = np.array([la.mass_kg, hd.mass_kg, held_kg])
-    offsets = np.array([d_la, d_h, d_h])
-    m4 = float(masses.sum())
-    d4 = float((masses * offsets).sum() / m4)
-    shift = float((masses * (d4 - offsets) ** 2).sum())
+    m4 = la.mass_kg + hd.mass_kg
+    d4 = (d_la * la.mass_kg + d_h * hd.mass_kg) / m4
+    shift = la.mass_kg * (d4 - d_la) ** 2 + hd.mass_kg * (d4 - d_h) ** 2
     long4 = la.inertia_com[2] + hd.inertia_com[2]
     sag4 = la.inertia_com[0] + hd.inertia_com[0] + shift
     trans4 = la.inertia_com[1] + hd.inertia_com[1] + shift

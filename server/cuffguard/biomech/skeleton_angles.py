@@ -1,8 +1,13 @@
 """Joint angles of Jang's 4-DOF arm (``arm4``) from tracked joint positions.
 
-Body frame 0 (Jang 2017 Appendix: x0 along gravity, see ``arm4``) is built per frame from the trunk:
+Body frame 0 (Jang 2017 Appendix: x0 along gravity, see ``arm4``) is built per frame:
 
-* ``mode="trunk"`` (default): x0 = unit(SpineMid − SpineShoulder) (down the trunk), z0 = the
+* ``mode="reference"`` (default, :func:`reference_frames`): as Jang et al.'s reference
+  implementation (CHI 2017 code release), which reads only Shoulder, Elbow, Hand and
+  SpineShoulder: x0 = down (the recording's −up, gravity exactly along +x0), z0 = the line
+  SpineShoulder → Shoulder of the analysed side made horizontal and pointing to the subject's right
+  (for the left arm: Shoulder → SpineShoulder), y0 = z0 × x0 (forward).
+* ``mode="trunk"``: x0 = unit(SpineMid − SpineShoulder) (down the trunk), z0 = the
   shoulder line ShoulderLeft → ShoulderRight made orthogonal to x0 (to the right), y0 = z0 × x0
   (forward). Gravity g = (0, −9.81, 0) m/s² of the recording frame (y up, the Kinect v2 camera
   space) is expressed in this frame per sample, so a leaning trunk changes the gravity direction
@@ -43,8 +48,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 Side = Literal["right", "left"]
-FrameMode = Literal["trunk", "gravity"]
+FrameMode = Literal["reference", "trunk", "gravity"]
 GRAVITY_Y_DOWN: tuple[float, float, float] = (0.0, -9.81, 0.0)
+#: The reference implementation's gravity (9.80655 m/s², ``arm4.G_REFERENCE``), y up.
+GRAVITY_Y_DOWN_REFERENCE: tuple[float, float, float] = (0.0, -9.80655, 0.0)
 
 
 def _unit(v: NDArray[np.float64], what: str) -> NDArray[np.float64]:
@@ -53,6 +60,11 @@ def _unit(v: NDArray[np.float64], what: str) -> NDArray[np.float64]:
         bad = int(np.argmax((~np.isfinite(n[..., 0])) | (n[..., 0] < 1e-9)))
         raise ValueError(f"{what} has zero or non-finite length at sample {bad}")
     return v / n
+
+
+def unit_rows(v: NDArray[np.float64], what: str) -> NDArray[np.float64]:
+    """Rows of ``v`` scaled to unit length; ValueError naming ``what`` for a zero or non-finite row."""
+    return _unit(v, what)
 
 
 def _as_n3(name: str, x: ArrayLike) -> NDArray[np.float64]:
@@ -87,6 +99,23 @@ def body_frames(
     return np.stack([x0, y0, z0], axis=2)
 
 
+def reference_frames(
+    spine_shoulder: ArrayLike, shoulder: ArrayLike, side: Side, gravity: ArrayLike = GRAVITY_Y_DOWN_REFERENCE
+) -> NDArray[np.float64]:
+    """Rotation matrices (n, 3, 3) of the reference body frame (module docstring): x0 along
+    ``gravity`` (down), z0 the horizontal SpineShoulder–Shoulder line towards the right."""
+    ss, sh = _as_n3("spine_shoulder", spine_shoulder), _as_n3("shoulder", shoulder)
+    if ss.shape != sh.shape:
+        raise ValueError("SpineShoulder and Shoulder arrays must have the same shape")
+    if side not in ("right", "left"):
+        raise ValueError(f"side must be 'right' or 'left', got {side!r}")
+    x0 = np.broadcast_to(_unit(np.asarray(gravity, float)[None, :], "gravity"), ss.shape)
+    lat = sh - ss if side == "right" else ss - sh
+    z0 = _unit(lat - np.sum(lat * x0, axis=1, keepdims=True) * x0, "SpineShoulder–Shoulder line (⊥ gravity)")
+    y0 = np.cross(z0, x0)
+    return np.stack([x0, y0, z0], axis=2)
+
+
 def to_base(frames: NDArray[np.float64], vectors: NDArray[np.float64], side: Side) -> NDArray[np.float64]:
     """World vectors (n, 3) or (3,) → frame-0 coordinates (n, 3), mirrored for a left arm."""
     if side not in ("right", "left"):
@@ -113,45 +142,74 @@ def arm_angles(u: NDArray[np.float64], f: NDArray[np.float64]) -> NDArray[np.flo
     return np.stack([q1, q2, q3, q4], axis=1)
 
 
-def continuous_arm_angles(
-    u: NDArray[np.float64], f: NDArray[np.float64], singular_deg: float = 10.0
-) -> NDArray[np.float64]:
-    """Joint angles q (n, 4) [rad] like :func:`arm_angles`, but continuous over the frames and
-    held through the singular postures (module docstring)."""
-    if not 0.0 <= singular_deg < 45.0:
-        raise ValueError(f"singular_deg must lie in [0, 45), got {singular_deg!r}")
-    u = _unit(np.asarray(u, dtype=float), "upper arm (shoulder → elbow)")
-    f = _unit(np.asarray(f, dtype=float), "forearm (elbow → wrist)")
-    eps = math.sin(math.radians(singular_deg))
-    out = np.empty((u.shape[0], 4))
-    prev1 = prev3 = None
-    atan2, cos, sin, hypot, pi = math.atan2, math.cos, math.sin, math.hypot, math.pi
+class ArmAngleTracker:
+    """Frame-by-frame joint angles (module docstring: branch continuity, held singular angles and
+    unwrapped q2, q4). Causal: each frame's angles depend on it and on the frames before, so the
+    offline series (:func:`continuous_arm_angles`) and a live stream give the same numbers."""
 
-    def nearest(angle: float, prev: float | None) -> float:
+    def __init__(self, singular_deg: float = 10.0) -> None:
+        if not 0.0 <= singular_deg < 45.0:
+            raise ValueError(f"singular_deg must lie in [0, 45), got {singular_deg!r}")
+        self.eps = math.sin(math.radians(singular_deg))
+        self.prev1: float | None = None
+        self.prev3: float | None = None
+        self._raw24: tuple[float, float] | None = None
+        self._wrap24 = [0.0, 0.0]
+
+    @staticmethod
+    def _nearest(angle: float, prev: float | None) -> float:
         """``angle`` or ``angle + π`` (the other branch), shifted by 2πk next to ``prev``."""
         if prev is None:
             return angle
-        best = None
+        pi = math.pi
+        best = angle
+        best_d = math.inf
         for cand in (angle, angle + pi):
             c = prev + (cand - prev + pi) % (2.0 * pi) - pi
-            if best is None or abs(c - prev) < abs(best - prev):
-                best = c
+            if abs(c - prev) < best_d:
+                best, best_d = c, abs(c - prev)
         return best
 
-    for k, ((ux, uy, uz), (fx, fy, fz)) in enumerate(zip(u.tolist(), f.tolist(), strict=True)):
-        held1 = hypot(ux, uy) < eps and prev1 is not None
-        q1 = prev1 if held1 else nearest(atan2(uy, ux), prev1)
+    def _unwrap(self, i: int, raw: float, prev_raw: float | None) -> float:
+        if prev_raw is not None:
+            dd = raw - prev_raw
+            if abs(dd) >= math.pi:  # as numpy.unwrap: jumps of π or more are taken modulo 2π
+                self._wrap24[i] += ((dd + math.pi) % (2.0 * math.pi) - math.pi) - dd
+        return raw + self._wrap24[i]
+
+    def step(self, u: tuple[float, float, float], f: tuple[float, float, float]) -> tuple[float, float, float, float]:
+        """Angles (q1, q2, q3, q4) [rad] for unit upper-arm ``u`` and forearm ``f`` in frame 0."""
+        (ux, uy, uz), (fx, fy, fz) = u, f
+        atan2, cos, sin, hypot = math.atan2, math.cos, math.sin, math.hypot
+        held1 = hypot(ux, uy) < self.eps and self.prev1 is not None
+        q1 = self.prev1 if held1 else self._nearest(atan2(uy, ux), self.prev1)
         c1, s1 = cos(q1), sin(q1)
         q2 = atan2(-uz, ux * c1 + uy * s1)
         c2, s2 = cos(q2), sin(q2)
         f_x2 = s2 * c1 * fx + s2 * s1 * fy + c2 * fz
         f_y2 = -s1 * fx + c1 * fy
-        held3 = hypot(f_x2, f_y2) < eps and prev3 is not None
-        q3 = prev3 if held3 else nearest(atan2(-f_x2, f_y2), prev3)
+        held3 = hypot(f_x2, f_y2) < self.eps and self.prev3 is not None
+        q3 = self.prev3 if held3 else self._nearest(atan2(-f_x2, f_y2), self.prev3)
         q4 = atan2(-(fx * ux + fy * uy + fz * uz), -sin(q3) * f_x2 + cos(q3) * f_y2)
-        out[k] = (q1, q2, q3, q4)
-        prev1, prev3 = q1, q3
-    out[:, [1, 3]] = np.unwrap(out[:, [1, 3]], axis=0)
+        self.prev1, self.prev3 = q1, q3
+        prev = self._raw24
+        self._raw24 = (q2, q4)
+        q2u = self._unwrap(0, q2, None if prev is None else prev[0])
+        q4u = self._unwrap(1, q4, None if prev is None else prev[1])
+        return q1, q2u, q3, q4u  # type: ignore[return-value]
+
+
+def continuous_arm_angles(
+    u: NDArray[np.float64], f: NDArray[np.float64], singular_deg: float = 10.0
+) -> NDArray[np.float64]:
+    """Joint angles q (n, 4) [rad] like :func:`arm_angles`, but continuous over the frames and
+    held through the singular postures (module docstring; :class:`ArmAngleTracker`)."""
+    tracker = ArmAngleTracker(singular_deg)
+    u = _unit(np.asarray(u, dtype=float), "upper arm (shoulder → elbow)")
+    f = _unit(np.asarray(f, dtype=float), "forearm (elbow → wrist)")
+    out = np.empty((u.shape[0], 4))
+    for k, (uk, fk) in enumerate(zip(u.tolist(), f.tolist(), strict=True)):
+        out[k] = tracker.step(uk, fk)
     return out
 
 

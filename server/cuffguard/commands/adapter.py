@@ -13,7 +13,7 @@ ORDER = 20
 def add_parser(sub: argparse._SubParsersAction) -> None:
     from cuffguard import adapters
     from cuffguard.adapters.cli_options import add_config_arguments
-    from cuffguard.bus.session import add_bus_arguments
+    from cuffguard.bus.connection import add_bus_arguments
 
     adapters.load_builtin()
     parser = sub.add_parser("adapter", help="run a device adapter (its own process)",
@@ -31,8 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from cuffguard import adapters
     from cuffguard.adapters.cli_options import config_from_args
-    from cuffguard.bus.session import config_from_args as bus_config
-    from cuffguard.bus.session import open_session
+    from cuffguard.bus.connection import config_from_args as bus_config
+    from cuffguard.bus.connection import open_connection
     from cuffguard.cli import UsageError
 
     cls = adapters.get(args.adapter)
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    with open_session(bus) as session:
+    with open_connection(bus) as session:
         adapter = cls(config, session)
         try:
             adapter.connect()

@@ -37,6 +37,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     b.set_defaults(func=_build)
 
+    c = cmds.add_parser("compare-peer", help="our RMR solver against the lab's peer solver at random static poses "
+                        "(needs opensim and ../shared/reference)")
+    c.add_argument("--poses", type=int, default=40, help="random poses over the thesis range (default 40)")
+    c.add_argument("--seed", type=int, default=2026, help="pose seed (default 2026)")
+    c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
+    c.add_argument("--json", action="store_true", help="print the full report as JSON")
+    c.set_defaults(func=_compare_peer)
+
     for name, helptext, func in (("moment-arms", "lengths and moment arms at a pose", _moment_arms),
                                  ("solve", "RMR muscle activations and forces at a pose", _solve)):
         p = cmds.add_parser(name, help=helptext, description=helptext)
@@ -97,6 +105,32 @@ def _moment_arms(args: argparse.Namespace) -> int:
             print(f"{name:28s} {1e3 * v['length_m']:9.2f} {arms}")
         if s.clamped:
             print("pose outside the table: clamped to its range")
+    return 0
+
+
+def _compare_peer(args: argparse.Namespace) -> int:
+    from cuffguard.cli import UsageError
+    from cuffguard.modeltools.peer import missing_reason
+    from cuffguard.modeltools.peer_compare import compare_with_peer
+
+    reason = missing_reason()
+    if reason:
+        raise UsageError(reason)
+    if args.poses < 2:
+        raise UsageError("--poses must be at least 2")
+    opts = {} if args.cone_faces is None else {"cone_faces": args.cone_faces}
+    rep = compare_with_peer(args.poses, args.seed, **opts)
+    if args.json:
+        print(json.dumps(rep, indent=2))
+        return 0
+    print(f"{rep['poses_compared']} of {rep['poses']} poses (seed {rep['seed']}; peer failed {rep['peer_failed']}, "
+          f"ours failed {rep['poses_failed_ours']})")
+    print(f"activation MAE {rep['mae']:.4f}  Pearson r {rep['pearson_r']:.3f}  worst cuff bundle "
+          f"{rep['cuff_worst']:.3f}  speed ratio {rep['speed_ratio']:.0f}x "
+          f"(peer {rep['peer_solve_ms_median']:.1f} ms, ours {rep['ours_solve_us_median']:.0f} µs per solve)")
+    for bundle, err in rep["cuff_worst_by_bundle"].items():
+        print(f"  {bundle:18s} worst {err:.3f}")
+    print("worst poses [deg]:", rep["worst_poses_deg"])
     return 0
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 ORDER = 10
@@ -10,25 +11,34 @@ ORDER = 10
 
 def add_server_arguments(parser: argparse.ArgumentParser) -> None:
     from cuffguard.api.settings import Settings
-    from cuffguard.bus.session import add_bus_arguments
+    from cuffguard.bus.connection import add_bus_arguments
 
+    # Flags left unset fall back to CUFFGUARD_* environment variables, then to the built-in defaults.
     defaults = Settings()
-    parser.add_argument("--host", default=defaults.host, help=f"HTTP bind address (default {defaults.host})")
-    parser.add_argument("--port", type=int, default=defaults.port, help=f"HTTP port (default {defaults.port})")
-    parser.add_argument("--db", type=Path, default=defaults.db_path, help=f"sqlite file (default {defaults.db_path})")
-    parser.add_argument("--web-dir", type=Path, default=defaults.web_dir, help="built web UI to serve")
+    parser.add_argument("--host", help=f"HTTP bind address (env CUFFGUARD_HOST; default {defaults.host})")
+    parser.add_argument("--port", type=int, help=f"HTTP port (env CUFFGUARD_PORT; default {defaults.port})")
+    parser.add_argument("--db", type=Path, help=f"sqlite file (env CUFFGUARD_DB; default {defaults.db_path})")
+    parser.add_argument("--web-dir", type=Path, help="built web UI to serve (env CUFFGUARD_WEB_DIR)")
+    parser.add_argument("--demo", action="store_const", const=True, default=None,
+                        help="demo mode: a demo account and patient are made (env CUFFGUARD_DEMO=1); "
+                             "never with real patients")
     parser.add_argument("--log-level", default="info", choices=["critical", "error", "warning", "info", "debug"])
     add_bus_arguments(parser, role="server")
+    parser.set_defaults(mode=None)  # unset: CUFFGUARD_ZENOH_MODE, else peer
 
 
 def settings_from_args(args: argparse.Namespace):
-    from cuffguard.api.settings import Settings
-    from cuffguard.bus.session import config_from_args
+    from cuffguard.api.settings import Settings, bus_from_env
+    from cuffguard.bus.connection import BusConfig, config_from_args
     from cuffguard.cli import UsageError
 
     try:
-        return Settings(host=args.host, port=args.port, bus=config_from_args(args), db_path=args.db,
-                        web_dir=args.web_dir)
+        env_bus = bus_from_env(os.environ)
+        cli_bus = config_from_args(argparse.Namespace(**{**vars(args), "mode": args.mode or env_bus.mode}))
+        endpoints = cli_bus if args.listen or args.connect else env_bus
+        bus = BusConfig(mode=cli_bus.mode, listen=endpoints.listen, connect=endpoints.connect, extra=cli_bus.extra)
+        return Settings.from_env(host=args.host, port=args.port, bus=bus, db_path=args.db, web_dir=args.web_dir,
+                                 demo=args.demo)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
 

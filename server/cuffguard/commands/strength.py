@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 ORDER = 41
 
@@ -23,7 +24,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     src.add_argument("--skeleton", metavar="FILE", help="skeleton recording of the hold")
     h.add_argument("--endurance-s", type=float,
                    help="endurance time [s] (default with --skeleton: the recording's duration)")
-    add_body_arguments(h)
+    add_body_arguments(h, held_default="Jang's 2.27 male / 1.36 female")
     h.add_argument("--json", action="store_true", help="print the result as JSON")
     h.set_defaults(func=run_hold)
     d = kinds.add_parser("dynamometer", help="direct: T_max,D from a dynamometer force",
@@ -50,16 +51,23 @@ def run_hold(args: argparse.Namespace) -> int:
     from cuffguard.biomech.camera_pipeline import shoulder_torque_series
     from cuffguard.cli import UsageError
     from cuffguard.commands.analyze import config_from_args, load_recording
-    from cuffguard.fatigue.strength import hold_mean_torque, tmax_from_hold
+    from cuffguard.fatigue.strength import HOLD_WEIGHT_KG, hold_mean_torque, tmax_from_hold
 
     out: dict[str, object] = {}
     if args.skeleton:
         args.file = args.skeleton
-        rec = load_recording(args)
+        held = args.held_kg
+        if held is None:
+            held = HOLD_WEIGHT_KG[args.sex]
+            print(f"note: held weight {held} kg (Jang's strength-test weight for {args.sex}s); "
+                  "pass --held-kg to change it", file=sys.stderr)
+        config = config_from_args(args, None, held)
+        rec = load_recording(args, config)
         try:
-            torque = shoulder_torque_series(rec.t, rec.joints, config_from_args(args, None))
+            torque = shoulder_torque_series(rec.t, rec.joints, config)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
+        out["held_kg"] = held
         t_avg = hold_mean_torque(rec.t, torque.shoulder_torque_nm)
         endurance = args.endurance_s if args.endurance_s is not None else float(rec.t[-1] - rec.t[0])
         out["frames"] = rec.n_frames

@@ -13,6 +13,9 @@ Choices, documented because the sources leave them open:
   observation that "CE estimates drop suddenly close to zero during rest periods";
   ``mode="running_mean"`` uses the time-weighted mean %MVC since the start instead (CE's
   "average strength over the interaction").
+* Per rating period (:func:`ce_per_period`): Jang 2017 compared CE with the ratings by "averaged
+  CE values of each period in between Borg ratings" — the mean of the per-frame CE over the frames
+  after one rating up to and including the next (the first period starts at the first frame).
 * The curve crosses ET = 0 near 114 %MVC; %MVC is clipped to 100 before evaluating it, so CE
   stays finite.
 """
@@ -57,3 +60,55 @@ def consumed_endurance(
     elif mode != "instantaneous":
         raise ValueError(f"mode must be 'instantaneous' or 'running_mean', got {mode!r}")
     return 100.0 * elapsed / rohmert_endurance_s(f)
+
+
+class StreamingCE:
+    """Per-frame CE for a live stream; :meth:`step` equals :func:`consumed_endurance` frame by frame."""
+
+    def __init__(self, mode: Literal["instantaneous", "running_mean"] = "instantaneous") -> None:
+        if mode not in ("instantaneous", "running_mean"):
+            raise ValueError(f"mode must be 'instantaneous' or 'running_mean', got {mode!r}")
+        self.mode = mode
+        self._t0: float | None = None
+        self._t_prev = 0.0
+        self._acc = 0.0
+        self._weight = 0.0
+
+    def step(self, t: float, mvc_pct: float) -> float:
+        f = float(mvc_pct)
+        if self._t0 is None:
+            self._t0 = self._t_prev = float(t)
+        if self.mode == "running_mean":
+            dt = float(t) - self._t_prev
+            self._acc += f * dt
+            self._weight += dt
+            if self._weight > 0.0:
+                f = self._acc / self._weight
+        self._t_prev = float(t)
+        f = min(f, 100.0)
+        if not f > CE_THRESHOLD_PCT:
+            return 0.0
+        return 100.0 * (float(t) - self._t0) / (1236.5 / (f - CE_THRESHOLD_PCT) ** 0.618 - 72.5)
+
+
+def ce_per_period(t: ArrayLike, ce_pct: ArrayLike, period_ends_s: ArrayLike) -> NDArray[np.float64]:
+    """Mean per-frame CE [%] of each period between ratings (module docstring).
+
+    ``period_ends_s`` are the rating times [s], increasing; period i holds the frames with
+    t in (end_{i−1}, end_i] (the first from the first frame on). A period without frames is NaN.
+    """
+    t = np.asarray(t, dtype=float)
+    ce = np.asarray(ce_pct, dtype=float)
+    ends = np.asarray(period_ends_s, dtype=float)
+    if t.ndim != 1 or ce.shape != t.shape:
+        raise ValueError(f"t and ce_pct must be 1-D and equally long, got {t.shape} and {ce.shape}")
+    if ends.ndim != 1 or np.any(~np.isfinite(ends)) or np.any(np.diff(ends) <= 0.0):
+        raise ValueError("rating times must be finite and strictly increasing")
+    out = np.full(ends.size, np.nan)
+    lo = -np.inf
+    for i, hi in enumerate(ends.tolist()):
+        sel = (t > lo) & (t <= hi)
+        if sel.any():
+            out[i] = float(ce[sel].mean())
+        lo = hi
+    return out

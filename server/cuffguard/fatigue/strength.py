@@ -13,6 +13,11 @@ Direct, from a dynamometer force F_max [N] pushing up at the wrist of the horizo
     T_max,D = (m_UA + m_LA + m_H)·G·C + F_max·(L_UA + L_LA)
 
 with C the distance shoulder → CoM of the straight arm [m] and G = 9.81 m/s².
+
+No population default. When a person's T_max is unknown the edge refuses to guess: the population
+strength figures at hand (e.g. mean static shoulder flexion torque of young adults) are measured
+with the arm hanging (0° flexion), where the shoulder is far stronger relative to the load than in
+Jang's horizontal posture, so %MVC computed from them would be understated.
 """
 
 from __future__ import annotations
@@ -57,11 +62,12 @@ def tmax_direct(fmax_n: float, arm: ArmParams) -> float:
     if not (math.isfinite(fmax_n) and fmax_n >= 0.0):
         raise ValueError(f"dynamometer force must be ≥ 0, got {fmax_n!r} N")
     ua, la, hd = arm.upper_arm, arm.forearm, arm.hand
-    masses = ua.mass_kg + la.mass_kg + hd.mass_kg
+    m_hand = hd.mass_kg - arm.held_kg  # the hand segment carries a held weight; T_max,D is bare-armed
+    masses = ua.mass_kg + la.mass_kg + m_hand
     moment = (
         ua.mass_kg * ua.com_from_proximal_m
         + la.mass_kg * (ua.length_m + la.com_from_proximal_m)
-        + hd.mass_kg * (ua.length_m + la.length_m + hd.com_from_proximal_m)
+        + m_hand * (ua.length_m + la.length_m + hd.com_from_proximal_m)
     )
     c = moment / masses
     return masses * G * c + fmax_n * (ua.length_m + la.length_m)
@@ -80,19 +86,3 @@ def hold_mean_torque(t: ArrayLike, torque_nm: ArrayLike, start_s: float | None =
     if sel.sum() < 2:
         raise ValueError(f"fewer than two samples between {lo} s and {hi} s")
     return float(np.trapezoid(tq[sel], t[sel]) / (t[sel][-1] - t[sel][0]))
-
-
-#: Population default T_max [N·m] when a person's own value is unknown: mean static shoulder
-#: flexion torque at 0° of young men, 89.9 N·m, and "on average half" of that for women, from
-#: "Dynamic shoulder flexion strength for use in occupational risk analysis and clinical
-#: assessment" (abstract; 26 men, 25 women, KIN-COM dynamometer). A person's Eq. 1 or
-#: dynamometer value should replace it whenever available.
-POPULATION_TMAX_NM = {"male": 89.9, "female": 0.5 * 89.9}
-
-
-def population_tmax(sex: str) -> float:
-    """The population default T_max [N·m] for ``sex`` (see :data:`POPULATION_TMAX_NM`)."""
-    try:
-        return POPULATION_TMAX_NM[sex]
-    except KeyError:
-        raise ValueError(f"sex must be 'male' or 'female', got {sex!r}") from None

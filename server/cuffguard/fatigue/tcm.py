@@ -22,6 +22,13 @@ and h·r·R ≤ 1 every state stays in [0, 100] and M_A never overshoots TL (eac
 combination), whatever the (irregular) sample spacing; ``max_step_s`` is lowered to meet these
 bounds. Row 0 of the output is the initial state (default fully rested: M_R = 100).
 
+Per-frame Euler (:func:`simulate_per_frame`, :class:`EulerTCM`; the default of the camera path):
+as Jang et al.'s reference implementation (CHI 2017 code release): states M_A = 0, M_R = 100,
+M_F = 0 at the first two frames; from the third frame on one explicit Euler step per frame,
+x_k = x_{k−1} + dt_k·ẋ(x_{k−1}, TL_k) with dt_k = t_k − t_{k−1} that frame's own step, C(t) exactly as
+printed above, all three states carried, in %, F and R per second. No sub-steps: a step with
+dt·L_D > 1 (a gap of more than 0.1 s) can overshoot, as it does in the reference.
+
 Reference parameters: Jang 2017 fit F = 0.0146, R = 0.0022 (all subjects); Frey-Law et al. 2012
 shoulder F = 0.0182, R = 0.00168.
 """
@@ -203,3 +210,45 @@ def endurance_time(
         if 100.0 - mf <= TL:
             return t
     return math.inf
+
+
+class EulerTCM:
+    """One explicit Euler step per frame (module docstring), streaming: :meth:`step` takes a frame's
+    time [s] and target load [%MVC] and returns (M_A, M_R, M_F) [%] at that frame."""
+
+    def __init__(self, params: TCMParams = TCMParams(), initial: TCMState = TCMState()) -> None:
+        self.params = params
+        self.ma, self.mr, self.mf = initial.ma, initial.mr, initial.mf
+        self.frames = 0
+        self._t_prev: float | None = None
+
+    def step(self, t: float, target_load_pct: float) -> tuple[float, float, float]:
+        t, TL = float(t), float(target_load_pct)
+        if not (math.isfinite(t) and math.isfinite(TL)) or TL < 0.0:
+            raise ValueError(f"need a finite time and a target load ≥ 0 %MVC, got t={t!r}, TL={TL!r}")
+        if self._t_prev is not None and t <= self._t_prev:
+            raise ValueError(f"time stamps must be strictly increasing: {t} s after {self._t_prev} s")
+        if self.frames >= 2:
+            p = self.params
+            dt = t - self._t_prev  # type: ignore[operator]
+            ma, mr, mf = self.ma, self.mr, self.mf
+            c = (p.LD * (TL - ma) if mr > TL - ma else p.LD * mr) if ma < TL else p.LR * (TL - ma)
+            rr = p.r * p.R if p.rest_threshold_pct >= TL else p.R
+            self.ma = ma + dt * (c - p.F * ma)
+            self.mr = mr + dt * (-c + rr * mf)
+            self.mf = mf + dt * (p.F * ma - rr * mf)
+        self.frames += 1
+        self._t_prev = t
+        return self.ma, self.mr, self.mf
+
+
+def simulate_per_frame(
+    t: ArrayLike, target_load_pct: ArrayLike, params: TCMParams = TCMParams(), initial: TCMState = TCMState()
+) -> NDArray[np.float64]:
+    """States (n, 3) = (M_A, M_R, M_F) [%] by one Euler step per frame from the third frame on."""
+    t, tl = _check_series(t, target_load_pct)
+    model = EulerTCM(params, initial)
+    out = np.empty((t.size, 3))
+    for k, (tk, lk) in enumerate(zip(t.tolist(), tl.tolist(), strict=True)):
+        out[k] = model.step(tk, lk)
+    return out

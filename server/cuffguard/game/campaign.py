@@ -6,6 +6,9 @@ path, with velocities, wired at the edge) integrated with Peternel's Eq. 1 every
 knows its static grid, the measured fatigue and the pose, never the true forces. It is updated at
 every fatigue sample: its inputs change only then, so this equals a 30 Hz loop at a tenth of the cost.
 The player sees the board and the plot as they were ``reaction_s`` ago.
+
+The fatigue, balancer and game stages are :class:`cuffguard.session.pipeline.Pipeline`, the same step
+live sessions run (there at the device's rate); the campaign adds the simulated player and its delayed view.
 """
 
 from __future__ import annotations
@@ -17,19 +20,18 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from cuffguard.control.balancer import BalancerConfig, BalancerOutput, ThesisBalancer
-from cuffguard.control.fatigue_grid import StaticForceGrid, group_levels, rate_grids
-from cuffguard.control.predictive import PredictiveBalancer, PredictiveConfig
-from cuffguard.fatigue.peternel import PeternelParams, step
-from cuffguard.game.baseline import baseline_background
-from cuffguard.game.board import Board
+from cuffguard.control.balancer import BalancerConfig, BalancerOutput
+from cuffguard.control.fatigue_grid import StaticForceGrid
+from cuffguard.control.predictive import PredictiveConfig
+from cuffguard.fatigue.peternel import PeternelParams
 from cuffguard.game.laptop import LaptopConfig, step_dot
 from cuffguard.game.overshoot import group_overshoots, signed_overshoot
 from cuffguard.game.players import BaselinePlayer, ControllerPlayer, PlayerConfig
-from cuffguard.game.rules import GameConfig, new_game, step_game
+from cuffguard.game.rules import GameConfig
+from cuffguard.session.pipeline import BALANCERS, Pipeline, PipelineConfig, forces_only
 
 TrueForces = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
-BALANCERS = ("thesis", "predictive")
+__all__ = ["BALANCERS", "CampaignConfig", "RunResult", "run_campaign"]
 
 
 @dataclass(frozen=True)
@@ -71,63 +73,49 @@ class RunResult:
 
 def run_campaign(seed: int, targets: Mapping[str, float], grid: StaticForceGrid, params: PeternelParams,
                  true_forces: TrueForces, config: CampaignConfig = CampaignConfig()) -> RunResult:
-    """Play one game to its end and measure the thesis overshoot."""
+    """Play one game to its end and measure the thesis overshoot (on the live sessions' pipeline step)."""
     rng = np.random.default_rng(seed)
     game_rng, player_rng = rng.spawn(2)
     game_cfg = config.game if config.game.version == config.version else GameConfig(
         version=config.version, score_rate=config.game.score_rate, enemy=config.game.enemy,
         bonus=config.game.bonus, safety_margin=config.game.safety_margin,
         max_duration_s=config.game.max_duration_s)
-    board = Board(grid.axes)
-    groups = grid.group_names
-    targets = {g: float(targets[g]) for g in groups}
-    if config.version == "controller":
-        balancer = (PredictiveBalancer(grid, params, targets, config.predictive_config)
-                    if config.balancer == "predictive" else ThesisBalancer(grid, params, targets, config.thesis_config))
-        player = ControllerPlayer(board, config.player, player_rng)
-    else:
-        balancer = None
-        player = BaselinePlayer(board, config.player, player_rng)
-
-    def background(v: NDArray[np.float64], q: NDArray[np.float64], t: float) -> BalancerOutput:
-        if balancer is not None:
-            return balancer.update(v, q, t)
-        return baseline_background(rate_grids(grid, v, params), group_levels(grid, v), targets, grid.valid)
-
-    v = np.zeros(len(grid.names))
-    q = grid.axes.clip(np.array(config.start_pose_rad, dtype=float))
+    pipe_cfg = PipelineConfig(balancer=config.balancer, game=game_cfg, balancer_period_s=params.sample_time_s,
+                              thesis_config=config.thesis_config, predictive_config=config.predictive_config)
+    pipe = Pipeline(grid, params, targets, forces_only(true_forces), pipe_cfg, game_rng, config.start_pose_rad)
+    board, targets = pipe.board, pipe.targets
+    player = (ControllerPlayer(board, config.player, player_rng) if config.version == "controller"
+              else BaselinePlayer(board, config.player, player_rng))
+    q = pipe.q.copy()
     q_sample = q.copy()
-    levels = group_levels(grid, v)
-    out = background(v, q, 0.0)
-    seen: deque[tuple[float, BalancerOutput, dict[str, float]]] = deque([(0.0, out, levels)])
-    state = new_game(board, targets, levels)
+    seen: deque[tuple[float, BalancerOutput, dict[str, float]]] = deque([(0.0, pipe.out, pipe.levels)])
     dt, ts = config.frame_dt_s, params.sample_time_s
     next_sample = ts
-    trace = [[0.0, *levels.values()]] if config.record else None
-    while not state.ended:
-        t = state.t_s
+    trace = [[0.0, *pipe.levels.values()]] if config.record else None
+    while not pipe.ended:
+        t = pipe.t_s
         while len(seen) > 1 and seen[1][0] <= t - config.player.reaction_s:
             seen.popleft()
         _, view, view_levels = seen[0]
+        state = pipe.state
         if config.version == "controller":
             intent = player.act(t, q, view, state.enemy.xy, state.bonus)  # type: ignore[call-arg]
         else:
             intent = player.act(t, q, view, state.enemy.xy, state.bonus, view_levels, targets)  # type: ignore[call-arg]
         q = step_dot(q, intent.mouse_xy, intent.layer, board, dt, config.laptop)
         if t + dt >= next_sample - 1e-9:
-            qd = (q - q_sample) / ts
-            forces = np.asarray(true_forces(q, qd), dtype=float)
-            v = step(v, forces, ts, params)
+            # The campaign's "device" is the fatigue sampler: one muscle sample per sample time.
+            pipe.observe(q, (q - q_sample) / ts, ts)
             q_sample = q.copy()
-            levels = group_levels(grid, v)
-            out = background(v, q, next_sample)
-            seen.append((next_sample, out, levels))
+            pipe.balance(q, next_sample, force=True)
+            seen.append((next_sample, pipe.out, pipe.levels))
             next_sample += ts
             if trace is not None:
-                trace.append([t + dt, *levels.values()])
-        state = step_game(state, q, out, levels, targets, dt, board, game_cfg, game_rng)
+                trace.append([t + dt, *pipe.levels.values()])
+        pipe.tick(q, dt)
+    state = pipe.state
     return RunResult(
-        seed=seed, version=config.version, balancer=config.balancer if balancer is not None else "none",
+        seed=seed, version=config.version, balancer=config.balancer if pipe.balancer is not None else "none",
         targets=targets, overshoot=signed_overshoot(state.max_levels, targets),
         group_overshoot=group_overshoots(state.max_levels, targets), duration_s=state.t_s,
         reason=str(state.reason), score=state.score, hits=state.hits, bonuses=state.bonuses,

@@ -26,6 +26,9 @@ from cuffguard.muscles.table import (
 
 #: Thesis range of motion [deg] (Engbers 2025, Sec. II-A): plane_elv, shoulder_elv, axial_rot.
 THESIS_RANGE_DEG: tuple[tuple[float, float], ...] = ((-80.0, 80.0), (0.0, 144.0), (-80.0, 90.0))
+#: Normalised fibre lengths over which the force–length curves are sampled, and the step.
+CURVE_RANGE: tuple[float, float] = (0.0, 3.0)
+CURVE_STEP = 0.002
 
 
 def _import_opensim():
@@ -124,6 +127,21 @@ class OsimShoulder:
     def humerus_rotation(self, q: Sequence[float]) -> np.ndarray:
         self.set_pose(q)
         return _rot(self.model.getBodySet().get("humerus").getTransformInGround(self.state).R())
+
+    def force_length_curves(self, lo: float = CURVE_RANGE[0], hi: float = CURVE_RANGE[1],
+                            step: float = CURVE_STEP) -> dict:
+        """Each muscle's active and passive force–length multipliers on a uniform normalised-length
+        axis, evaluated by OpenSim's own curve objects (Millard2012EquilibriumMuscle only)."""
+        x = np.linspace(lo, hi, round((hi - lo) / step) + 1)
+        act, pas = [], []
+        for mus in self.muscles:
+            mm = self.osim.Millard2012EquilibriumMuscle.safeDownCast(mus)
+            if mm is None:
+                raise ValueError(f"{mus.getName()} is not a Millard2012EquilibriumMuscle; cannot sample its curves")
+            fa, fp = mm.getActiveForceLengthCurve(), mm.getFiberForceLengthCurve()
+            act.append([fa.calcValue(float(v)) for v in x])
+            pas.append([fp.calcValue(float(v)) for v in x])
+        return {"curve_norm_length": x, "active_force_length": np.array(act), "passive_force_length": np.array(pas)}
 
     def static_params(self) -> dict:
         """Hill parameters, segments, joint and glenoid data (pose independent)."""
@@ -247,7 +265,7 @@ def build_table(osim_path: str | os.PathLike, step_deg: float = 5.0,
     lengths = np.empty((*shape, n))
     arms = np.empty((*shape, n, 3))
     dirs = np.empty((*shape, n, 3))
-    static = model.static_params()
+    static = {**model.static_params(), **model.force_length_curves()}
     bar = tqdm(total=int(np.prod(shape)), desc="sampling poses", unit="pose", disable=not progress)
     for idx in np.ndindex(*shape):
         q = [axes[k][idx[k]] for k in range(3)]
@@ -277,3 +295,16 @@ def build_table(osim_path: str | os.PathLike, step_deg: float = 5.0,
         check_q=check_q, check_humerus_rotation=check_r, check_gravity_torque_nm=check_g,
         metadata=meta, **static,
     )
+
+
+def with_force_length_curves(table: GeometryTable, osim_path: str | os.PathLike) -> GeometryTable:
+    """``table`` with the force–length curves of ``osim_path`` added (same muscles, same order)."""
+    import dataclasses
+
+    model = OsimShoulder(osim_path)
+    if model.names != table.names:
+        raise ValueError("the model's muscles differ from the table's")
+    meta = {k: v for k, v in table.metadata.items() if k not in ("content_hash", "format", "muscles", "grid_shape")}
+    meta["force_length_curves"] = (f"Millard 2012 active and passive fibre force-length curves sampled with "
+                                   f"OpenSim {model.osim.GetVersion()} every {CURVE_STEP} over {list(CURVE_RANGE)}")
+    return dataclasses.replace(table, metadata=meta, **model.force_length_curves())

@@ -30,6 +30,8 @@ _QUANTISED = ("lengths", "moment_arms", "directions")
 QUANT_STEP = {"lengths": 5e-5, "moment_arms": 1e-5, "directions": 1e-3}
 _PLAIN = ("f_max_n", "optimal_fiber_length_m", "tendon_slack_length_m", "pennation_rad",
           "check_q", "check_humerus_rotation", "check_gravity_torque_nm")
+#: Optional plain arrays (tables written before they existed load without them).
+_OPTIONAL = ("curve_norm_length", "active_force_length", "passive_force_length")
 
 
 def default_table_path() -> pathlib.Path:
@@ -75,6 +77,9 @@ def _encode(table: GeometryTable) -> dict[str, np.ndarray]:
             np.asarray(getattr(table, key), dtype=float), QUANT_STEP[key])
     for key in _PLAIN:
         arrays[key] = np.asarray(getattr(table, key), dtype=float)
+    for key in _OPTIONAL:
+        if np.size(getattr(table, key)):
+            arrays[key] = np.asarray(getattr(table, key), dtype=float)
     for prefix, group in (("segments", table.segments), ("joint", table.joint), ("glenoid", table.glenoid)):
         for f in fields(group):
             value = getattr(group, f.name)
@@ -122,6 +127,7 @@ def load_table(path: str | os.PathLike | None = None) -> GeometryTable:
             axes=(arrays["axis0"], arrays["axis1"], arrays["axis2"]),
             **{k: _dequantise(arrays[f"{k}_q"], arrays[f"{k}_lo"], arrays[f"{k}_scale"]) for k in _QUANTISED},
             **{k: arrays[k] for k in _PLAIN},
+            **{k: arrays[k] for k in _OPTIONAL if k in arrays},
             segments=group(SegmentParams, "segments"),
             joint=group(JointParams, "joint"),
             glenoid=group(GlenoidParams, "glenoid"),

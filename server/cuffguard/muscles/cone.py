@@ -6,7 +6,14 @@ glenoid, i.e. lie within the cone with apex at the humeral head centre H, axis t
 centre G and half-angle reaching the glenoid rim (by default the angle between G − H and E − H,
 E the model's Glenoid_Edge marker). A circular cone is not linear in the force; the inscribed
 pyramid with ``faces`` planes through H is (n_k · F ≥ 0), which keeps the RMR problem a QP and is
-conservative (every force the pyramid admits the circular cone admits too). Units: m, rad.
+conservative (every force the pyramid admits the circular cone admits too).
+
+``placement="mid"`` scales the pyramid so that its vertices lie outside and its faces' midlines
+inside the circular cone by the same relative amount, (1 − cos(π/faces))/(1 + cos(π/faces)) of
+tan(half-angle) (16 faces: ±0.97 %, ±0.18° at 19°): no bias on average, at the price of admitting
+forces up to that much outside the circle between the faces. Measured against the circular cone
+(the peer solver's c = (angle/max angle)² − 1 ≤ 0, solved exactly as a second-order cone) in
+docs/validation.md. Units: m, rad.
 """
 
 from __future__ import annotations
@@ -42,8 +49,10 @@ class StabilityCone:
 
 
 def stability_cone(head_center: ArrayLike, glenoid_center: ArrayLike, glenoid_edge: ArrayLike,
-                   faces: int = 8, half_angle_rad: float | None = None) -> StabilityCone:
-    """Build the cone from the three points [m, ground] (or an explicit half-angle)."""
+                   faces: int = 8, half_angle_rad: float | None = None, placement: str = "inscribed",
+                   ) -> StabilityCone:
+    """Build the cone from the three points [m, ground] (or an explicit half-angle); ``placement``
+    "inscribed" (vertices on the circle) or "mid" (see the module docstring)."""
     if int(faces) != faces or faces < 3:
         raise ValueError(f"cone needs at least 3 faces, got {faces}")
     h, g, e = (np.asarray(x, dtype=float) for x in (head_center, glenoid_center, glenoid_edge))
@@ -56,12 +65,16 @@ def stability_cone(head_center: ArrayLike, glenoid_center: ArrayLike, glenoid_ed
         half_angle_rad = float(np.arccos(np.clip(rim @ axis / np.linalg.norm(rim), -1.0, 1.0)))
     if not 0.0 < half_angle_rad < np.pi / 2:
         raise ValueError(f"cone half-angle must lie in (0, pi/2), got {half_angle_rad}")
+    if placement not in ("inscribed", "mid"):
+        raise ValueError(f"placement must be 'inscribed' or 'mid', got {placement!r}")
     u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
     u /= np.linalg.norm(u)
     w = np.cross(axis, u)
     phi = 2.0 * np.pi * np.arange(faces) / faces
-    edges = (np.cos(half_angle_rad) * axis[None]
-             + np.sin(half_angle_rad) * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w))
+    tan_v = math.tan(half_angle_rad)
+    if placement == "mid":
+        tan_v *= 2.0 / (1.0 + math.cos(math.pi / faces))
+    edges = axis[None] + tan_v * (np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * w)
     normals = np.cross(edges, np.roll(edges, -1, axis=0))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     normals *= np.sign(normals @ axis)[:, None]  # inward: the axis itself must satisfy n·F ≥ 0

@@ -1,25 +1,92 @@
-"""Rigid-tendon muscle force per unit activation (what the RMR solver multiplies activations by).
+"""Rigid-tendon muscle force per unit activation and passive fibre force (what the RMR solver uses).
 
 With a rigid tendon the fibre length follows from the musculotendon length l_mt, tendon slack
 length l_ts, optimal fibre length l_o and pennation at optimum α_o under the constant-thickness
-assumption: l_f·sin α = l_o·sin α_o and l_f·cos α = l_mt − l_ts. The tendon force per unit
-activation is F_max · f_L(l_f/l_o) · cos α with Thelen's (2003, J Biomech Eng 125:70, Eq. 3)
-Gaussian active force–length curve f_L(l̃) = exp(−(l̃ − 1)²/γ), γ = 0.45. Optional passive fibre
-force (Thelen 2003, Eq. 4): F_max·(exp(k_PE(l̃ − 1)/ε₀) − 1)/(exp(k_PE) − 1), k_PE = 4, ε₀ = 0.6,
-zero when l̃ ≤ 1. Force–velocity is not included (slow rehabilitation movements). Units: m, N, rad.
+assumption (OpenSim's fixed-width pennation model): l_f·sin α = l_o·sin α_o and
+l_f·cos α = l_mt − l_ts. Along the tendon, per unit activation and at zero fibre velocity
+(force–velocity multiplier 1), the muscle pulls with F_max · f_L(l̃) · cos α; passively with
+F_max · f_PE(l̃) · cos α (l̃ = l_f/l_o). Units: m, N, rad.
+
+Curves (``curves`` argument):
+
+- :class:`TabulatedCurves` — the model's own curves, sampled from OpenSim when the geometry table
+  was built: for the reference model Millard et al. 2012 (J Biomech Eng 135:021005), i.e.
+  OpenSim's ``ActiveForceLengthCurve`` (here with minimum value 0, so a fibre outside
+  l̃ ∈ [0.4441, 1.8123] pulls with no active force) and ``FiberForceLengthCurve`` (defaults: zero
+  at l̃ = 1, 1 at l̃ = 1.7, linear beyond). Sampled every 0.002 in l̃ and interpolated linearly
+  (the curves are C², so the interpolation error is < 1e-5 of F_max; checked against OpenSim in
+  tests/muscles/test_rmr_peer.py); passive force is extrapolated linearly past the last sample.
+- ``None`` — Thelen 2003 (J Biomech Eng 125:70): Gaussian active curve exp(−(l̃ − 1)²/γ), γ = 0.45,
+  floored at ``FL_FLOOR``; passive (exp(k_PE(l̃ − 1)/ε₀) − 1)/(exp(k_PE) − 1), k_PE = 4, ε₀ = 0.6,
+  zero for l̃ ≤ 1. The fallback for tables without sampled curves.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
 
 GAMMA = 0.45
 K_PE = 4.0
 EPS0 = 0.6
-#: Floor of the active curve: keeps every muscle able to pull a little at extreme lengths so
-#: that the QP columns never vanish (documented approximation).
+#: Floor of the Thelen active curve: keeps every muscle able to pull a little at extreme lengths
+#: (documented approximation; the model's tabulated curves have no floor).
 FL_FLOOR = 0.05
+
+
+@dataclass(frozen=True)
+class TabulatedCurves:
+    """Per-muscle curves sampled on a uniform normalised-length axis ``x0 + dx·k`` (k < samples)."""
+
+    x0: float
+    dx: float
+    active: Array  # (n, k) active force–length multiplier
+    passive: Array  # (n, k) passive force–length multiplier
+
+    def __post_init__(self) -> None:
+        if self.active.shape != self.passive.shape or self.active.ndim != 2 or self.active.shape[1] < 2:
+            raise ValueError("curves need matching (n, k >= 2) active and passive samples")
+        if not self.dx > 0:
+            raise ValueError("curve sample step must be positive")
+        n, k = self.active.shape
+        object.__setattr__(self, "_flat_a", np.ascontiguousarray(self.active).ravel())
+        object.__setattr__(self, "_flat_p", np.ascontiguousarray(self.passive).ravel())
+        object.__setattr__(self, "_row", np.arange(n) * k)
+        object.__setattr__(self, "_slope_end", (self.passive[:, -1] - self.passive[:, -2]) / self.dx)
+
+    @classmethod
+    def from_table(cls, axis: ArrayLike, active: ArrayLike, passive: ArrayLike) -> TabulatedCurves | None:
+        """From a table's ``curve_norm_length`` (k,) and curve arrays (n, k); None when absent."""
+        x = np.asarray(axis, dtype=float)
+        if x.size < 2:
+            return None
+        dx = float(x[1] - x[0])
+        if not np.allclose(np.diff(x), dx, rtol=1e-9, atol=1e-12):
+            raise ValueError("curve_norm_length must be uniformly spaced")
+        return cls(float(x[0]), dx, np.asarray(active, dtype=float), np.asarray(passive, dtype=float))
+
+    def _lookup(self, flat: Array, lt: Array) -> tuple[Array, Array, Array]:
+        k = self.active.shape[1]
+        u = (lt - self.x0) / self.dx
+        i = np.clip(np.floor(u).astype(np.int64), 0, k - 2)
+        f = np.clip(u - i, 0.0, 1.0)
+        idx = self._row + i
+        return flat[idx] * (1.0 - f) + flat[idx + 1] * f, u, i
+
+    def active_multiplier(self, lt: Array) -> Array:
+        return self._lookup(self._flat_a, lt)[0]
+
+    def passive_multiplier(self, lt: Array) -> Array:
+        val, u, _ = self._lookup(self._flat_p, lt)
+        k = self.active.shape[1]
+        beyond = u > k - 1
+        if np.any(beyond):
+            val = np.where(beyond, self.passive[:, -1] + self._slope_end * (u - (k - 1)) * self.dx, val)
+        return val
 
 
 def fibre_state(l_mt: ArrayLike, l_ts: ArrayLike, l_opt: ArrayLike, alpha_opt: ArrayLike,
@@ -32,16 +99,22 @@ def fibre_state(l_mt: ArrayLike, l_ts: ArrayLike, l_opt: ArrayLike, alpha_opt: A
 
 
 def active_gain(l_mt: ArrayLike, f_max: ArrayLike, l_ts: ArrayLike, l_opt: ArrayLike,
-                alpha_opt: ArrayLike) -> NDArray[np.float64]:
-    """Tendon force [N] per unit activation: F_max · max(f_L, floor) · cos α."""
+                alpha_opt: ArrayLike, curves: TabulatedCurves | None = None) -> NDArray[np.float64]:
+    """Tendon force [N] per unit activation: F_max · f_L(l̃) · cos α (shape of ``l_mt``)."""
     lt, cos_a = fibre_state(l_mt, l_ts, l_opt, alpha_opt)
-    fl = np.maximum(np.exp(-((lt - 1.0) ** 2) / GAMMA), FL_FLOOR)
+    if curves is None:
+        fl = np.maximum(np.exp(-((lt - 1.0) ** 2) / GAMMA), FL_FLOOR)
+    else:
+        fl = curves.active_multiplier(lt)
     return np.asarray(f_max, float) * fl * cos_a
 
 
 def passive_force(l_mt: ArrayLike, f_max: ArrayLike, l_ts: ArrayLike, l_opt: ArrayLike,
-                  alpha_opt: ArrayLike) -> NDArray[np.float64]:
-    """Passive tendon force [N] (zero below optimal fibre length)."""
+                  alpha_opt: ArrayLike, curves: TabulatedCurves | None = None) -> NDArray[np.float64]:
+    """Passive tendon force [N] (shape of ``l_mt``)."""
     lt, cos_a = fibre_state(l_mt, l_ts, l_opt, alpha_opt)
-    fp = (np.exp(K_PE * (np.maximum(lt, 1.0) - 1.0) / EPS0) - 1.0) / (np.exp(K_PE) - 1.0)
+    if curves is None:
+        fp = (np.exp(K_PE * (np.maximum(lt, 1.0) - 1.0) / EPS0) - 1.0) / (np.exp(K_PE) - 1.0)
+    else:
+        fp = curves.passive_multiplier(lt)
     return np.asarray(f_max, float) * fp * cos_a

@@ -47,7 +47,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.biomech.shoulder_dynamics import ShoulderArm
 from cuffguard.muscles.cone import stability_cone
-from cuffguard.muscles.force_length import active_gain, passive_force
+from cuffguard.muscles.force_length import TabulatedCurves, active_gain, passive_force
 from cuffguard.muscles.geometry import MuscleGeometry
 
 Array = NDArray[np.float64]
@@ -61,13 +61,21 @@ class RMROptions:
     """Solver settings (SI units). ``muscle_weights`` None means w_i = 1 for every muscle."""
 
     stability: bool = True
-    cone_faces: int = 8
+    #: Pyramid approximating the circular glenoid cone (the peer solver's c = (angle/max)² − 1 ≤ 0):
+    #: "mid": vertices just outside and faces just inside the circle, by ±(1 − cos(π/faces))/2 of
+    #: the half-angle (16 faces: ±0.5 %, unbiased on average); "inscribed": all inside the circle
+    #: (conservative, biased by up to 1 − cos(π/faces); the previous default, 8 faces).
+    cone: str = "mid"
+    cone_faces: int = 16
     cone_half_angle_rad: float | None = None  # None: from the Glenoid_Edge marker
-    reserve_weight: float = 1.0e2  # per (N·m)²; activations cost 1 each: reserves only when needed
+    reserve_weight: float = 10.0  # per (N·m)², as the peer solver's reserve actuators (weight 10)
     tau_act_s: float = 0.010
     tau_deact_s: float = 0.040
     min_activation: float = 0.0
-    passive: bool = False
+    passive: bool = True
+    #: "model": the table's sampled force–length curves (Millard 2012 for the reference model),
+    #: Thelen 2003 when the table has none; "thelen": always Thelen (see force_length).
+    force_length: str = "model"
     muscle_weights: tuple[float, ...] | None = None
     # ADMM tolerances + polishing (polishing solves the active set's KKT system exactly); 1e-5
     # together with objective_scale keeps warm and cold solves within 2e-3·F_max of each other.
@@ -89,6 +97,10 @@ class RMROptions:
     time_limit_s: float | None = None
 
     def __post_init__(self) -> None:
+        if self.cone not in ("mid", "inscribed"):
+            raise ValueError(f"cone must be 'mid' or 'inscribed', got {self.cone!r}")
+        if self.force_length not in ("model", "thelen"):
+            raise ValueError(f"force_length must be 'model' or 'thelen', got {self.force_length!r}")
         if self.tau_act_s <= 0 or self.tau_deact_s <= 0:
             raise ValueError("activation time constants must be positive")
         if not 0.0 <= self.min_activation < 1.0:
@@ -126,9 +138,11 @@ class RMRSolver:
         self.names = geometry.names
         n = self.n = len(self.names)
         self._params = (t.f_max_n, t.tendon_slack_length_m, t.optimal_fiber_length_m, t.pennation_rad)
+        self.curves = (TabulatedCurves.from_table(t.curve_norm_length, t.active_force_length, t.passive_force_length)
+                       if options.force_length == "model" else None)
         gl = t.glenoid
         self.cone = stability_cone(t.joint.parent_origin_m, gl.center_m, gl.edge_m,
-                                   options.cone_faces, options.cone_half_angle_rad)
+                                   options.cone_faces, options.cone_half_angle_rad, placement=options.cone)
         m = self.m = options.cone_faces if options.stability else 0
         w = np.ones(n) if options.muscle_weights is None else np.asarray(options.muscle_weights, float)
         if w.shape != (n,) or np.any(w <= 0):
@@ -210,8 +224,8 @@ class RMRSolver:
         geo = self.geometry.evaluate(qc)
         tau, f0 = self.arm.torques_and_reaction(qc, qd, qdd, wrench_brace)
         fmax, lts, lopt, pen = self._params
-        gain = active_gain(geo.lengths_m, fmax, lts, lopt, pen)
-        fp = passive_force(geo.lengths_m, fmax, lts, lopt, pen) if self.options.passive else np.zeros(n)
+        gain = active_gain(geo.lengths_m, fmax, lts, lopt, pen, self.curves)
+        fp = passive_force(geo.lengths_m, fmax, lts, lopt, pen, self.curves) if self.options.passive else np.zeros(n)
         lo, hi = self._bounds(dt_s)
         self._fill(geo.moment_arms_m, geo.directions, gain, fp, tau, f0, lo, hi)
         return geo, tau, f0, gain, fp, lo, hi, clamped
@@ -223,8 +237,14 @@ class RMRSolver:
         self._l[:3] = self._u[:3] = tau - arms.T @ fp
         self._l[3:3 + n], self._u[3:3 + n] = lo, hi
         if self.m:
-            self._mus[:, 4:] = (dirs @ self.cone.normals.T) * gain[:, None]
-            self._l[6 + n:] = self.cone.normals @ (f0 - dirs.T @ fp)
+            self._frame = (dirs, gain, fp, f0)
+            self._cone_rows()
+
+    def _cone_rows(self) -> None:
+        dirs, gain, fp, f0 = self._frame
+        normals = self.cone.normals
+        self._mus[:, 4:] = (dirs @ normals.T) * gain[:, None]
+        self._l[6 + self.n:] = normals @ (f0 - dirs.T @ fp)
 
     def _attempt(self) -> tuple[object, bool, int]:
         """Solve the loaded problem (warm, then once cold if that fails): result, ok, iterations."""

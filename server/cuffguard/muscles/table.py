@@ -87,6 +87,12 @@ class GeometryTable:
     check_q: Array = field(default_factory=lambda: np.zeros((0, 3)))
     check_humerus_rotation: Array = field(default_factory=lambda: np.zeros((0, 3, 3)))
     check_gravity_torque_nm: Array = field(default_factory=lambda: np.zeros((0, 3)))
+    #: The model's fibre force–length curves sampled from OpenSim (empty: Thelen fallback, see
+    #: :mod:`cuffguard.muscles.force_length`): uniform normalised fibre lengths (k,) and the
+    #: active and passive multipliers per muscle (n, k).
+    curve_norm_length: Array = field(default_factory=lambda: np.zeros(0))
+    active_force_length: Array = field(default_factory=lambda: np.zeros((0, 0)))
+    passive_force_length: Array = field(default_factory=lambda: np.zeros((0, 0)))
 
     def __post_init__(self) -> None:
         n = len(self.names)
@@ -108,6 +114,9 @@ class GeometryTable:
         for key in ("f_max_n", "optimal_fiber_length_m", "tendon_slack_length_m", "pennation_rad"):
             if np.shape(getattr(self, key)) != (n,):
                 raise ValueError(f"{key} must have shape ({n},)")
+        k = np.size(self.curve_norm_length)
+        if k and any(np.shape(getattr(self, c)) != (n, k) for c in ("active_force_length", "passive_force_length")):
+            raise ValueError(f"force-length curves must have shape ({n}, {k})")
         if np.any(np.asarray(self.f_max_n) <= 0):
             raise ValueError("f_max_n must be positive")
 

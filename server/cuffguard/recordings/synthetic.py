@@ -11,6 +11,12 @@ Protocols (Jang 2017 "Exp. 2" and "Exp. 1"):
   on a circle at shoulder or waist height, about one target per ``hop_s`` s) each followed by a
   rest (arm hanging) from ``rests_s``, e.g. Jang's group 1 order 20/5/15/10 s.
 * :func:`isometric_hold` — the straight arm held horizontal in front (strength test).
+* :func:`rom_sweep_angles` — a slow range-of-motion sweep: forward flexion 10→150→10°, abduction
+  10→120→10°, then humeral rotation −40→60→−40° with the upper arm at 45° flexion and the elbow at
+  90°; 30 s per movement, repeating.
+
+:func:`protocol_angles` gives any of them by name ("pointing", "hold", "sweep") for any times, so a
+live source can generate them frame by frame.
 """
 
 from __future__ import annotations
@@ -148,3 +154,33 @@ def synthetic_ratings(t: NDArray[np.float64], mvc_pct: NDArray[np.float64], para
     if round_to > 0:
         b = np.round(b / round_to) * round_to
     return rt, np.clip(b, 0.0, 10.0)
+
+
+def rom_sweep_angles(t: NDArray[np.float64], movement_s: float = 30.0) -> NDArray[np.float64]:
+    """Joint angles (n, 4) [rad] of the slow range-of-motion sweep (module docstring)."""
+    t = np.asarray(t, dtype=float)
+    phase = np.mod(t, 3.0 * movement_s)
+    which = np.floor(phase / movement_s)
+    s = 0.5 * (1.0 - np.cos(2.0 * np.pi * np.mod(phase, movement_s) / movement_s))  # 0 → 1 → 0
+    deg = np.deg2rad
+    q1 = np.where(which == 0, deg(10.0) + s * deg(140.0), np.where(which == 1, 0.0, deg(45.0)))
+    q2 = np.where(which == 1, -(deg(10.0) + s * deg(110.0)), 0.0)
+    q3 = np.where(which == 2, deg(-40.0) + s * deg(100.0), 0.0)
+    q4 = np.where(which == 2, 0.0, deg(20.0) - np.pi / 2)
+    return np.column_stack([q1, q2, q3, q4])
+
+
+PROTOCOLS = ("pointing", "hold", "sweep")
+
+
+def protocol_angles(name: str, t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Joint angles (n, 4) [rad] of a named protocol at times ``t`` [s]: "pointing" (Jang's blocks
+    and rests, shoulder height), "hold" (straight arm horizontal, 5° elbow flexion), "sweep"."""
+    t = np.asarray(t, dtype=float)
+    if name == "pointing":
+        return pointing_angles(t)
+    if name == "hold":
+        return np.tile([np.pi / 2, 0.0, 0.0, np.deg2rad(5.0) - np.pi / 2], (t.size, 1))
+    if name == "sweep":
+        return rom_sweep_angles(t)
+    raise ValueError(f"unknown protocol {name!r}; known: {', '.join(PROTOCOLS)}")

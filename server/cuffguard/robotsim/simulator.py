@@ -243,6 +243,8 @@ class Simulator:
             self._near_hard = bool((q_abs - (iiwa.Q_LIMIT - _GUARD_RAD)).max() > 0.0)
             if self.muscles is not None:
                 intent = self.intent.at(self.t - c.patient.reaction_delay_s) if self.intent is not None else None
+                if intent is not None:  # intents are model coordinates; the patient's joints thorax angles
+                    intent = ra.model_q_to_thorax_angles(intent)
                 self._tau_m = self.muscles.torque(q[7:], v[7:], grav[7:], intent)
         k, dmp = self._gains()
         tau_r = impedance_torque(q[:7], v[:7], jac, p_r, rot_r, self._pos_d, self._rot_d,

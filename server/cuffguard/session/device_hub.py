@@ -1,11 +1,15 @@
-"""The device hub: which devices are on the bus, how fast they publish and their newest state.
+"""The device hub: transport only — which devices are on the bus, their newest messages, subscriptions.
 
-Zenoh callbacks (on Zenoh's threads) only decode and swap the newest state under a lock; readers (the
-REST API and the WebSocket streams) take snapshots. Nothing queues up: newest wins.
+Zenoh callbacks (on Zenoh's threads) only decode and hand the message over under a lock; nothing here
+interprets what a message means for the shoulder (that is :mod:`cuffguard.session.device_setup`).
+Readers take snapshots (:meth:`DeviceHub.latest`) or hold a :class:`Subscription` handle, which keeps
+the newest messages of one device (bounded: old ones are dropped, never queued without limit), wakes
+a waiting thread, and optionally calls a tiny ``notify`` (e.g. ``loop.call_soon_threadsafe``).
 
 A device is ``online`` while its liveliness token exists and, once it has published, while its last
 sample is younger than :attr:`DeviceHub.silence_s`. Its ``kind``/``adapter`` come from the adapter's
-``info`` queryable, asked once when its token appears.
+``info`` queryable, asked once when its token appears. :meth:`DeviceHub.send` puts a message on a
+device's topic (``robot_cmd`` with congestion control BLOCK, others DROP).
 """
 
 from __future__ import annotations
@@ -18,41 +22,90 @@ from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-import numpy as np
 import zenoh
 
-from cuffguard.biomech.robot_angles import flange_to_angles
 from cuffguard.bus import codec, keys
-from cuffguard.bus.messages import BY_KEY, DeviceInfo, Message, RobotState, ShoulderAngles
-from cuffguard.store.devices import DeviceRepository
+from cuffguard.bus.messages import BY_KEY, DeviceInfo, Message
 
 log = logging.getLogger(__name__)
 
 #: Topics a device publishes (the others are addressed to devices).
 DATA_TOPICS = ("angles", "skeleton", "robot_state")
 KIND_OF_TOPIC = {"angles": "angles", "skeleton": "skeleton", "robot_state": "robot"}
+#: Topics the server sends to devices; commands must not be dropped.
+BLOCKING_TOPICS = ("robot_cmd",)
 
-AngleExtractor = Callable[[Message], np.ndarray | None]
+
+@dataclass(frozen=True)
+class Received:
+    """One message as it arrived: ``arrival`` is the server's monotonic clock [s]."""
+
+    msg: Message
+    arrival: float
 
 
-class DefaultAngles:
-    """Shoulder angles of a message: measured ones as they are; a robot's from its flange pose.
+@dataclass(frozen=True)
+class DeviceState:
+    """The newest state of a device: ``alive`` = liveliness token present; ``age_s`` since the last sample."""
 
-    Robots use the default set-up of the simulated lab (patient facing the robot,
-    :func:`cuffguard.robotsim.config.brace_geometry`); a per-device set-up is configuration to come.
-    """
+    id: str
+    kind: str
+    adapter: str
+    alive: bool
+    online: bool
+    latest: Received | None
+    age_s: float | None
 
-    def __init__(self) -> None:
-        from cuffguard.robotsim.config import SimConfig, brace_geometry
 
-        self.geometry = brace_geometry(SimConfig())
+class Subscription:
+    """Newest messages of one device for one reader; close it (or use ``with``) when done."""
 
-    def __call__(self, msg: Message) -> np.ndarray | None:
-        if isinstance(msg, ShoulderAngles):
-            return codec.array(msg, "angles")
-        if isinstance(msg, RobotState):
-            return flange_to_angles(codec.array(msg, "flange_pose"), self.geometry)
-        return None
+    def __init__(self, hub: DeviceHub, device_id: str, keep: int, notify: Callable[[], None] | None) -> None:
+        self.hub, self.device_id, self.notify = hub, device_id, notify
+        self._buf: deque[Received] = deque(maxlen=keep)
+        self._cond = threading.Condition()
+        self._alive_changed = False
+        self.dropped = 0
+
+    def _push(self, item: Received) -> None:
+        with self._cond:
+            if len(self._buf) == self._buf.maxlen:
+                self.dropped += 1
+            self._buf.append(item)
+            self._cond.notify_all()
+        if self.notify is not None:
+            self.notify()
+
+    def _liveliness(self) -> None:
+        with self._cond:
+            self._alive_changed = True
+            self._cond.notify_all()
+        if self.notify is not None:
+            self.notify()
+
+    def drain(self) -> list[Received]:
+        """Every message kept since the last drain, oldest first."""
+        with self._cond:
+            out = list(self._buf)
+            self._buf.clear()
+            self._alive_changed = False
+            return out
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block until a message (or a liveliness change) arrives or ``timeout_s`` passes; True if one did."""
+        with self._cond:
+            if self._buf or self._alive_changed:
+                return True
+            return self._cond.wait_for(lambda: bool(self._buf) or self._alive_changed, timeout=max(timeout_s, 0.0))
+
+    def close(self) -> None:
+        self.hub._unsubscribe(self)
+
+    def __enter__(self) -> Subscription:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 @dataclass
@@ -62,35 +115,44 @@ class DeviceRecord:
     adapter: str = ""
     alive: bool = False
     last_seen: float | None = None  # wall clock [s] of the newest sample
+    last_arrival: float | None = None  # monotonic [s] of the newest sample
     arrivals: deque = field(default_factory=lambda: deque(maxlen=256))  # monotonic arrival times [s]
-    latest: Message | None = None
-    latest_angles: np.ndarray | None = None
+    latest: Received | None = None
 
 
 class DeviceHub:
-    def __init__(self, session: zenoh.Session, repo: DeviceRepository | None = None, *,
-                 silence_s: float = 1.0, angle_extractor: AngleExtractor | None = None) -> None:
-        self.session = session
-        self.repo = repo
+    def __init__(self, connection: zenoh.Session, repo: object | None = None, *, silence_s: float = 1.0) -> None:
+        self.connection = connection
+        self.repo = repo  # a DeviceRepository (record_event / set_kind), or None
         self.silence_s = silence_s
-        self.extract_angles = angle_extractor or DefaultAngles()
         self.rejected = codec.DecodeStats()
         self._lock = threading.Lock()
         self._devices: dict[str, DeviceRecord] = {}
         self._entities: list = []
-        self._listeners: dict[str, set[Callable[[], None]]] = {}
+        self._subs: dict[str, set[Subscription]] = {}
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._seq: dict[str, int] = {}
+        self._send_lock = threading.Lock()
+
+    @property
+    def session(self) -> zenoh.Session:
+        """The Zenoh connection (old name, kept for callers that ask for ``zid()``)."""
+        return self.connection
 
     def start(self) -> None:
-        self._entities.append(self.session.declare_subscriber(keys.ALL_DEVICE_DATA, self._on_sample))
+        self._entities.append(self.connection.declare_subscriber(keys.ALL_DEVICE_DATA, self._on_sample))
         self._entities.append(
-            self.session.liveliness().declare_subscriber(keys.ALL_ALIVE, self._on_alive, history=True)
+            self.connection.liveliness().declare_subscriber(keys.ALL_ALIVE, self._on_alive, history=True)
         )
 
     def close(self) -> None:
-        for entity in self._entities:
-            with contextlib.suppress(Exception):  # the session may already be closing
+        with self._send_lock:
+            entities = [*self._entities, *self._publishers.values()]
+            self._entities.clear()
+            self._publishers.clear()
+        for entity in entities:
+            with contextlib.suppress(Exception):  # the connection may already be closing
                 entity.undeclare()
-        self._entities.clear()
 
     # -- Zenoh callbacks -------------------------------------------------------------------------
     def _record(self, device_id: str) -> DeviceRecord:
@@ -109,25 +171,21 @@ class DeviceHub:
             return
         try:
             msg = codec.decode(sample.payload.to_bytes(), BY_KEY[name])
-            angles = self.extract_angles(msg)
-        except (codec.DecodeError, ValueError) as exc:
-            if not isinstance(exc, codec.DecodeError):
-                exc = codec.DecodeError("content", str(exc))
+        except codec.DecodeError as exc:
             self.rejected.record(key_expr, exc)
             return
         now = time.monotonic()
+        item = Received(msg, now)
         with self._lock:
             rec = self._record(device_id)
             if rec.kind == "unknown":
                 rec.kind = KIND_OF_TOPIC[name]
-            rec.latest = msg
-            if angles is not None:
-                rec.latest_angles = angles
-            rec.last_seen = time.time()
+            rec.latest = item
+            rec.last_seen, rec.last_arrival = time.time(), now
             rec.arrivals.append(now)
-            listeners = tuple(self._listeners.get(device_id, ()))
-        for notify in listeners:
-            notify()
+            subs = tuple(self._subs.get(device_id, ()))
+        for sub in subs:
+            sub._push(item)
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
         try:
@@ -140,14 +198,17 @@ class DeviceHub:
             rec.alive = alive
             if not alive:
                 rec.arrivals.clear()
+            subs = tuple(self._subs.get(device_id, ()))
+        for sub in subs:
+            sub._liveliness()
         event = "online" if alive else "offline"
         if self.repo is not None:
             try:
-                self.repo.record_event(device_id, event, time.time())
+                self.repo.record_event(device_id, event, time.time())  # type: ignore[attr-defined]
             except Exception:
                 log.exception("could not store the %s event of %s", event, device_id)
         if alive:
-            self.session.get(keys.key("info", device_id), self._on_info, timeout=2.0)
+            self.connection.get(keys.key("info", device_id), self._on_info, timeout=2.0)
 
     def _on_info(self, reply: zenoh.Reply) -> None:
         if reply.ok is None:
@@ -162,23 +223,37 @@ class DeviceHub:
             rec.kind, rec.adapter = info.kind, info.adapter
         if self.repo is not None:
             try:
-                self.repo.set_kind(info.device_id, info.kind, info.adapter)
+                self.repo.set_kind(info.device_id, info.kind, info.adapter)  # type: ignore[attr-defined]
             except Exception:
                 log.exception("could not store the kind of %s", info.device_id)
 
-    def listen(self, device_id: str, notify: Callable[[], None]) -> Callable[[], None]:
-        """Call ``notify()`` (on a Zenoh thread: keep it tiny) after each new sample of ``device_id``.
-
-        Returns the function that removes the listener.
-        """
+    # -- subscriptions and sending -----------------------------------------------------------------
+    def subscribe(self, device_id: str, *, keep: int = 512, notify: Callable[[], None] | None = None) -> Subscription:
+        """A handle on the newest ``keep`` messages of ``device_id``; ``notify`` runs on a Zenoh thread."""
+        sub = Subscription(self, device_id, keep, notify)
         with self._lock:
-            self._listeners.setdefault(device_id, set()).add(notify)
+            self._subs.setdefault(device_id, set()).add(sub)
+        return sub
 
-        def remove() -> None:
-            with self._lock:
-                self._listeners.get(device_id, set()).discard(notify)
+    def _unsubscribe(self, sub: Subscription) -> None:
+        with self._lock:
+            self._subs.get(sub.device_id, set()).discard(sub)
 
-        return remove
+    def send(self, device_id: str, key_name: str, msg_type: type[Message], **fields: object) -> Message:
+        """Build and put one message on a device's ``key_name`` topic (thread-safe; per-topic ``seq``)."""
+        key = keys.key(key_name, device_id)
+        with self._send_lock:
+            pub = self._publishers.get(key)
+            if pub is None:
+                congestion = (zenoh.CongestionControl.BLOCK if key_name in BLOCKING_TOPICS
+                              else zenoh.CongestionControl.DROP)
+                pub = self._publishers[key] = self.connection.declare_publisher(
+                    key, express=True, congestion_control=congestion)
+            seq = self._seq.get(key, 0)
+            self._seq[key] = seq + 1
+            msg = codec.new(msg_type, seq=seq, **fields)
+            pub.put(codec.encode(msg))
+        return msg
 
     # -- readers ---------------------------------------------------------------------------------
     def _online(self, rec: DeviceRecord, now_wall: float) -> bool:
@@ -212,23 +287,17 @@ class DeviceHub:
         with self._lock:
             return device_id in self._devices
 
-    def snapshot(self, device_id: str) -> dict | None:
-        """The newest state of one device as a ``device_state`` WebSocket payload (``shared/schemas``)."""
-        now_wall = time.time()
+    def latest(self, device_id: str) -> DeviceState | None:
+        """The newest state of one device, or None if it was never seen."""
+        now, now_wall = time.monotonic(), time.time()
         with self._lock:
             rec = self._devices.get(device_id)
             if rec is None:
                 return None
-            msg = rec.latest
-            return {
-                "type": "device_state",
-                "device_id": rec.id,
-                "kind": rec.kind,
-                "online": self._online(rec, now_wall),
-                "seq": -1 if msg is None else msg.seq,
-                "t_ns": 0 if msg is None else msg.t_ns,
-                "server_t_ns": time.time_ns(),
-                "angles_rad": None if rec.latest_angles is None else [float(a) for a in rec.latest_angles],
-                "wrench": codec.array(msg, "wrench").tolist() if isinstance(msg, RobotState) else None,
-                "robot_mode": msg.mode if isinstance(msg, RobotState) else None,
-            }
+            age = None if rec.last_arrival is None else now - rec.last_arrival
+            return DeviceState(rec.id, rec.kind, rec.adapter, rec.alive, self._online(rec, now_wall), rec.latest, age)
+
+    def listen(self, device_id: str, notify: Callable[[], None]) -> Callable[[], None]:
+        """Call ``notify()`` (on a Zenoh thread: keep it tiny) after each new sample; returns the remover."""
+        sub = self.subscribe(device_id, keep=1, notify=notify)
+        return sub.close

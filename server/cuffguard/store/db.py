@@ -34,6 +34,130 @@ MIGRATIONS: tuple[tuple[int, str], ...] = (
         CREATE INDEX device_events_device ON device_events(device_id, t);
         """,
     ),
+    (
+        # Accounts, patients and the audit trail (issue 9). Times are unix seconds (REAL).
+        # audit_log.patient_id has no foreign key on purpose: a denied attempt on an id that does not
+        # exist is recorded too. evidence_session_id points at the sessions table of a later migration.
+        2,
+        """
+        CREATE TABLE users (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            email TEXT NOT NULL UNIQUE COLLATE NOCASE,
+            display_name TEXT NOT NULL DEFAULT '',
+            role TEXT NOT NULL CHECK (role IN ('clinician', 'admin')),
+            password_hash TEXT NOT NULL,
+            disabled INTEGER NOT NULL DEFAULT 0 CHECK (disabled IN (0, 1)),
+            created_at REAL NOT NULL
+        );
+        CREATE TABLE auth_sessions (
+            id_hash TEXT PRIMARY KEY,
+            user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+            created_at REAL NOT NULL,
+            last_seen REAL NOT NULL,
+            expires_at REAL NOT NULL,
+            csrf_token TEXT NOT NULL,
+            client TEXT
+        );
+        CREATE INDEX auth_sessions_user ON auth_sessions(user_id);
+        CREATE TABLE patients (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            code TEXT NOT NULL UNIQUE,
+            display_name TEXT,
+            side TEXT NOT NULL CHECK (side IN ('left', 'right')),
+            sex TEXT NOT NULL CHECK (sex IN ('male', 'female')),
+            mass_kg REAL NOT NULL CHECK (mass_kg > 0),
+            upper_arm_m REAL NOT NULL CHECK (upper_arm_m > 0),
+            forearm_m REAL NOT NULL CHECK (forearm_m > 0),
+            hand_m REAL NOT NULL CHECK (hand_m > 0),
+            tmax_nm REAL CHECK (tmax_nm IS NULL OR tmax_nm > 0),
+            notes TEXT NOT NULL DEFAULT '',
+            created_at REAL NOT NULL,
+            created_by INTEGER REFERENCES users(id),
+            archived INTEGER NOT NULL DEFAULT 0 CHECK (archived IN (0, 1))
+        );
+        CREATE TABLE patient_clinicians (
+            patient_id INTEGER NOT NULL REFERENCES patients(id) ON DELETE CASCADE,
+            user_id INTEGER NOT NULL REFERENCES users(id) ON DELETE CASCADE,
+            role TEXT NOT NULL CHECK (role IN ('owner', 'shared')),
+            added_at REAL NOT NULL,
+            PRIMARY KEY (patient_id, user_id)
+        );
+        CREATE INDEX patient_clinicians_user ON patient_clinicians(user_id);
+        CREATE TABLE calibrations (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            patient_id INTEGER NOT NULL REFERENCES patients(id) ON DELETE CASCADE,
+            kind TEXT NOT NULL CHECK (kind IN ('tmax', 'fr_fit')),
+            values_json TEXT NOT NULL,
+            evidence_session_id INTEGER,
+            created_at REAL NOT NULL
+        );
+        CREATE INDEX calibrations_patient ON calibrations(patient_id, kind, id);
+        CREATE TABLE audit_log (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            t REAL NOT NULL,
+            user_id INTEGER REFERENCES users(id),
+            action TEXT NOT NULL,
+            patient_id INTEGER,
+            session_id INTEGER,
+            client TEXT,
+            allowed INTEGER NOT NULL CHECK (allowed IN (0, 1)),
+            detail TEXT
+        );
+        CREATE INDEX audit_log_t ON audit_log(t);
+        CREATE INDEX audit_log_user ON audit_log(user_id, t);
+        CREATE INDEX audit_log_patient ON audit_log(patient_id, t)
+        """,
+    ),
+    (
+        # Live sessions (issue 10): configuration, state, result; samples (one row per game frame, values
+        # as little-endian float64 in the session's column order); events; hashed patient join tokens.
+        3,
+        """
+        CREATE TABLE sessions (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            patient_id INTEGER NOT NULL REFERENCES patients(id),
+            device_id TEXT,
+            mode TEXT NOT NULL CHECK (mode IN ('robot', 'camera', 'laptop')),
+            config_json TEXT NOT NULL,
+            models_json TEXT NOT NULL DEFAULT '{}',
+            columns_json TEXT NOT NULL DEFAULT '[]',
+            state TEXT NOT NULL CHECK (state IN ('created', 'running', 'paused', 'completed', 'stopped',
+                                                 'safety_stop', 'interrupted')),
+            created_by INTEGER REFERENCES users(id),
+            created_at REAL NOT NULL,
+            started_at REAL,
+            ended_at REAL,
+            solver_failures INTEGER NOT NULL DEFAULT 0,
+            bad_inputs INTEGER NOT NULL DEFAULT 0,
+            result_json TEXT
+        );
+        CREATE INDEX sessions_patient ON sessions(patient_id, id);
+        CREATE TABLE session_samples (
+            session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+            seq INTEGER NOT NULL,
+            t_s REAL NOT NULL,
+            wall_t REAL NOT NULL,
+            "values" BLOB NOT NULL,
+            PRIMARY KEY (session_id, seq)
+        );
+        CREATE TABLE session_events (
+            id INTEGER PRIMARY KEY AUTOINCREMENT,
+            session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+            t_s REAL NOT NULL,
+            wall_t REAL NOT NULL,
+            kind TEXT NOT NULL,
+            detail_json TEXT NOT NULL DEFAULT '{}'
+        );
+        CREATE INDEX session_events_session ON session_events(session_id, id);
+        CREATE TABLE session_join_tokens (
+            token_hash TEXT PRIMARY KEY,
+            session_id INTEGER NOT NULL REFERENCES sessions(id) ON DELETE CASCADE,
+            created_by INTEGER REFERENCES users(id),
+            created_at REAL NOT NULL,
+            expires_at REAL NOT NULL
+        )
+        """,
+    ),
 )
 
 
@@ -83,6 +207,10 @@ class Database:
                 if version in done:
                     continue
                 with self.transaction() as conn:
+                    # Another process (a server and `cuffguard users create` on a fresh file) may have
+                    # applied it since we looked: BEGIN IMMEDIATE serialises, so look again inside.
+                    if conn.execute("SELECT 1 FROM schema_migrations WHERE version = ?", (version,)).fetchone():
+                        continue
                     for statement in filter(str.strip, script.split(";")):
                         conn.execute(statement)
                     conn.execute("INSERT INTO schema_migrations VALUES (?, ?)", (version, time.time()))

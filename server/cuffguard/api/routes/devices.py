@@ -9,6 +9,8 @@ from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from pydantic import BaseModel
 
 from cuffguard.api.deps import HubDep, WsHubDep
+from cuffguard.api.security import CurrentUserDep, websocket_user
+from cuffguard.session.device_setup import device_state_payload
 
 router = APIRouter(tags=["devices"])
 
@@ -22,7 +24,7 @@ class Device(BaseModel):
 
 
 @router.get("/devices", response_model=list[Device])
-def list_devices(hub: HubDep) -> list[dict]:
+def list_devices(hub: HubDep, user: CurrentUserDep) -> list[dict]:
     return hub.devices()
 
 
@@ -30,7 +32,11 @@ def list_devices(hub: HubDep) -> list[dict]:
 async def live(websocket: WebSocket, device_id: str, hub: WsHubDep) -> None:
     """Stream the device's newest state: a frame as soon as a sample arrives, at most ``ws_rate_hz``
     frames per second; samples in between are skipped (newest wins), so nothing queues up."""
+    user = await websocket_user(websocket)
     await websocket.accept()
+    if user is None:  # accepted first so that the client sees the close code
+        await websocket.close(code=4401, reason="not signed in")
+        return
     if not hub.exists(device_id):
         await websocket.send_json({"type": "error", "detail": f"unknown device {device_id!r}"})
         await websocket.close(code=4404)
@@ -43,7 +49,7 @@ async def live(websocket: WebSocket, device_id: str, hub: WsHubDep) -> None:
     receiver = asyncio.create_task(_drain(websocket))
     try:
         while not receiver.done():
-            state = hub.snapshot(device_id)
+            state = device_state_payload(hub.latest(device_id))
             marker = None if state is None else (state["seq"], state["online"])
             if state is not None and marker != last:
                 await websocket.send_json(state)

@@ -1,0 +1,125 @@
+"""A simulated patient on the other end of the play socket (pure: messages in, replies out).
+
+It rebuilds what a patient sees from ``board`` and ``play_frame`` messages (the layers shown so far;
+unseen layers count as all black) and lets :class:`~cuffguard.game.players.ControllerPlayer` decide.
+Laptop sessions get ``pointer`` and ``layer`` replies (one layer key per ``key_interval_s``), robot
+and camera sessions ``intent`` poses [rad] (the dot's aim and the chosen layer's axial rotation).
+Exertion ratings (0–10) when prompted: a made-up rising rating with noise (a behavioural stand-in,
+not a fatigue model; the patient sees no fatigue values).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cuffguard.control.balancer import BalancerOutput
+from cuffguard.control.fatigue_grid import GridAxes
+from cuffguard.game.board import Board
+from cuffguard.game.bonus import Bonus
+from cuffguard.game.players import ControllerPlayer, PlayerConfig
+
+SEND_PERIOD_S = 1.0 / 20.0
+
+
+class RemotePlayer:
+    def __init__(self, seed: int = 0, config: PlayerConfig | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.config = config or PlayerConfig()
+        self.board: Board | None = None
+        self.player: ControllerPlayer | None = None
+        self.allowed: np.ndarray | None = None
+        self.intensity: np.ndarray | None = None
+        self.ended = False
+        self.rejected = False
+        self.end: dict | None = None
+        self.counts = {"frames": 0, "boards": 0, "ratings": 0, "inputs": 0, "errors": 0}
+        self._rated_prompt = False
+        self._last_send_t = -np.inf
+        self._last_key_t = -np.inf
+        self._sweep = 1
+        self._last_frame: dict | None = None
+
+    def handle(self, msg: dict) -> list[dict]:
+        """Replies to one server message."""
+        kind = msg.get("type")
+        if kind == "board":
+            self._on_board(msg)
+            return []
+        if kind == "end":
+            self.ended, self.end = True, msg
+            return []
+        if kind == "error":
+            self.counts["errors"] += 1
+            return []
+        if kind == "play_frame":
+            self.counts["frames"] += 1
+            self._last_frame = msg
+            return self._on_frame(msg)
+        return []
+
+    def _on_board(self, msg: dict) -> None:
+        self.counts["boards"] += 1
+        if self.board is None:
+            axes = GridAxes(np.array(msg["plane_elv_rad"]), np.array(msg["shoulder_elv_rad"]),
+                            np.array(msg["axial_rot_rad"]))
+            self.board = Board(axes)
+            self.player = ControllerPlayer(self.board, self.config, self.rng)
+            self.allowed = np.zeros(axes.shape, dtype=bool)
+            self.intensity = np.zeros(axes.shape)
+        assert self.allowed is not None and self.intensity is not None
+        k = int(msg["layer"])
+        self.allowed[k] = np.asarray(msg["allowed"], dtype=bool)
+        self.intensity[k] = np.asarray(msg["intensity"], dtype=float)
+
+    def _rating(self, frame: dict) -> list[dict]:
+        if not frame["rating_due"]:
+            self._rated_prompt = False
+            return []
+        if self._rated_prompt:
+            return []
+        self._rated_prompt = True
+        self.counts["ratings"] += 1
+        value = float(np.clip(np.round(1.0 + frame["t_s"] / 60.0 + self.rng.normal(0.0, 0.7)), 0, 10))
+        return [{"type": "rating", "value": value}]
+
+    def _on_frame(self, frame: dict) -> list[dict]:
+        out = self._rating(frame)
+        if frame["state"] != "running" or self.board is None or self.player is None:
+            return out
+        t = float(frame["t_s"])
+        axes = self.board.axes
+        layer = int(frame["layer"])
+        q = np.array([*frame["player_xy"], axes.axial_rot[layer]])
+        assert self.allowed is not None and self.intensity is not None
+        view = BalancerOutput(allowed=self.allowed, intensity=self.intensity, mode="remote", needs=None,
+                              ratio=float("nan"), threshold=0.0, widened=0, levels={}, game_over=False)
+        bonus = Bonus()
+        if frame["bonus_xy"] is not None:
+            row, col = self.board.cell_of(frame["bonus_xy"])
+            bonus = Bonus(active=True, layer=layer, row=row, col=col)
+        intent = self.player.act(t, q, view, np.asarray(frame["enemy_xy"], dtype=float), bonus)
+        want = intent.layer
+        if not self.allowed.any():  # nothing purple seen yet: look through the layers
+            if layer in (0, axes.axial_rot.size - 1):
+                self._sweep = 1 if layer == 0 else -1
+            want = layer + self._sweep
+        if t - self._last_send_t < SEND_PERIOD_S:
+            return out
+        self._last_send_t = t
+        if frame["mode"] == "laptop":
+            out.append({"type": "pointer", "xy": [float(x) for x in intent.mouse_xy]})
+            if want != layer and t - self._last_key_t >= self.config.key_interval_s:
+                out.append({"type": "layer", "delta": 1 if want > layer else -1})
+                self._last_key_t = t
+        else:
+            k = int(np.clip(want, 0, axes.axial_rot.size - 1))
+            out.append({"type": "intent", "pose_rad": [float(intent.mouse_xy[0]), float(intent.mouse_xy[1]),
+                                                        float(axes.axial_rot[k])]})
+        self.counts["inputs"] += len(out)
+        return out
+
+    def summary(self) -> dict:
+        end = self.end or {}
+        last = self._last_frame or {}
+        return {"ended": self.ended, "end_reason": end.get("end_reason"), "score": end.get("score", last.get("score")),
+                "t_s": last.get("t_s"), "mode": last.get("mode"), **self.counts}

@@ -1,0 +1,99 @@
+"""A device's set-up and what its messages mean for the shoulder: angles and the wrench on the arm.
+
+The bus carries what a device measures (a robot's flange pose and F/T wrench, a tracker's angles);
+turning that into shoulder angles needs the set-up: where the patient's shoulder sits in the robot
+base and where the brace sits on the flange (:class:`~cuffguard.biomech.robot_angles.BraceGeometry`).
+It is per device and per session (a clinician places the patient), stored with the session as JSON;
+:func:`robot_setup` fills the fields left out from the lab defaults and the patient's upper-arm length.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import fields
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cuffguard.biomech.robot_angles import BraceGeometry, arm_wrench_from_sensor, flange_to_angles
+from cuffguard.bus import codec
+from cuffguard.bus.messages import Message, RobotState, ShoulderAngles
+from cuffguard.session.device_hub import DeviceState
+
+SETUP_FIELDS = tuple(f.name for f in fields(BraceGeometry) if not f.name.startswith("_"))
+
+
+def robot_setup(overrides: Mapping[str, object] | None = None, humerus_m: float | None = None) -> BraceGeometry:
+    """The brace geometry from JSON-like ``overrides`` (unknown keys → ValueError) over the lab defaults."""
+    values = dict(overrides or {})
+    unknown = sorted(set(values) - set(SETUP_FIELDS))
+    if unknown:
+        raise ValueError(f"unknown robot set-up fields {unknown}; known: {list(SETUP_FIELDS)}")
+    if humerus_m is not None and "humerus_m" not in values:
+        values["humerus_m"] = float(humerus_m)
+    out: dict[str, object] = {}
+    for name, value in values.items():
+        if isinstance(value, list | tuple):
+            arr = np.asarray(value, dtype=float)
+            if not np.all(np.isfinite(arr)):
+                raise ValueError(f"robot set-up {name} must be finite numbers")
+            out[name] = tuple(map(tuple, arr)) if arr.ndim == 2 else tuple(float(x) for x in arr)
+        else:
+            out[name] = float(value)  # type: ignore[arg-type]
+    try:
+        return BraceGeometry(**out)  # type: ignore[arg-type]
+    except TypeError as exc:
+        raise ValueError(f"bad robot set-up: {exc}") from None
+
+
+def setup_json(geom: BraceGeometry) -> dict:
+    """JSON-ready fields of a brace geometry (SI units)."""
+    out = {}
+    for name in SETUP_FIELDS:
+        value = getattr(geom, name)
+        out[name] = np.asarray(value, dtype=float).tolist() if isinstance(value, tuple) else float(value)
+    return out
+
+
+def angles_of(msg: Message, setup: BraceGeometry | None = None) -> NDArray[np.float64] | None:
+    """Shoulder angles (pe, se, ar) [rad] a message gives, or None (e.g. a raw skeleton)."""
+    if isinstance(msg, ShoulderAngles):
+        return np.array(codec.array(msg, "angles"), dtype=float)
+    if isinstance(msg, RobotState):
+        return flange_to_angles(codec.array(msg, "flange_pose"), setup or BraceGeometry())
+    return None
+
+
+def arm_wrench_of(msg: Message, setup: BraceGeometry | None = None) -> NDArray[np.float64] | None:
+    """External wrench on the arm at the elbow, P axes (force N, torque N·m), for robot states; else None."""
+    if isinstance(msg, RobotState):
+        return arm_wrench_from_sensor(codec.array(msg, "wrench"), codec.array(msg, "flange_pose"),
+                                      setup or BraceGeometry())
+    return None
+
+
+def device_state_payload(state: DeviceState | None, setup: BraceGeometry | None = None) -> dict | None:
+    """The ``device_state`` WebSocket payload (``shared/schemas/ws_device_state``) of a hub snapshot."""
+    if state is None:
+        return None
+    msg = None if state.latest is None else state.latest.msg
+    angles = None
+    if msg is not None:
+        try:
+            a = angles_of(msg, setup)
+            angles = None if a is None else [float(x) for x in a]
+        except ValueError:  # a pose the set-up cannot convert: show none rather than a wrong one
+            angles = None
+    return {
+        "type": "device_state",
+        "device_id": state.id,
+        "kind": state.kind,
+        "online": state.online,
+        "seq": -1 if msg is None else msg.seq,
+        "t_ns": 0 if msg is None else msg.t_ns,
+        "server_t_ns": time.time_ns(),
+        "angles_rad": angles,
+        "wrench": codec.array(msg, "wrench").tolist() if isinstance(msg, RobotState) else None,
+        "robot_mode": msg.mode if isinstance(msg, RobotState) else None,
+    }

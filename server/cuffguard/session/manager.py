@@ -1,0 +1,89 @@
+"""The session manager (``app.state.sessions``): builds, starts, finds and stops session runners.
+
+One :class:`~cuffguard.session.runner.SessionRunner` thread per running or paused session. On start-up
+:meth:`SessionManager.recover` marks sessions a dead server left running or paused as ``interrupted``
+(their samples stay); on shutdown :meth:`SessionManager.close` ends live ones the same way.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from cuffguard.game.rules import GameConfig
+from cuffguard.session.config import SessionConfig
+from cuffguard.session.device_hub import DeviceHub
+from cuffguard.session.device_setup import robot_setup, setup_json
+from cuffguard.session.models import ModelStore
+from cuffguard.session.pipeline import Pipeline, PipelineConfig
+from cuffguard.session.runner import SessionRunner
+from cuffguard.store.db import Database
+from cuffguard.store.samples import SampleRepository
+from cuffguard.store.sessions import SessionRecord, SessionRepository
+
+
+class SessionManager:
+    def __init__(self, db: Database, hub: DeviceHub | None, models: ModelStore) -> None:
+        self.db, self.hub, self.models = db, hub, models
+        self.sessions = SessionRepository(db)
+        self.samples = SampleRepository(db)
+        self._runners: dict[int, SessionRunner] = {}
+        self._lock = threading.Lock()
+        self.models_timeout_s = 30.0
+
+    def recover(self) -> list[int]:
+        """Sessions left running/paused by a previous process → ``interrupted``."""
+        return self.sessions.interrupt_unfinished()
+
+    def get(self, session_id: int) -> SessionRunner | None:
+        with self._lock:
+            return self._runners.get(session_id)
+
+    def list(self) -> list[SessionRunner]:
+        with self._lock:
+            return list(self._runners.values())
+
+    def start(self, record: SessionRecord, patient: object | None = None) -> SessionRunner:
+        """Build the pipeline of a ``created`` session and start its thread (ValueError if it cannot run)."""
+        with self._lock:
+            if record.id in self._runners or record.state != "created":
+                raise ValueError(f"session {record.id} is {record.state}, only a created session can start")
+        cfg = SessionConfig.from_json(record.config)
+        if record.mode != "laptop":
+            if self.hub is None or record.device_id is None:
+                raise ValueError("this session needs a device")
+            st = self.hub.latest(record.device_id)
+            if st is None or not st.online:
+                raise ValueError(f"device {record.device_id!r} is not online")
+        if not self.models.wait(self.models_timeout_s):
+            raise ValueError("the muscle models are still loading; try again in a moment")
+        if not record.models:
+            self.sessions.update(record.id, models=dict(self.models.versions))
+        grid, params = self.models.grid, self.models.params
+        assert grid is not None and params is not None
+        game = GameConfig(version=cfg.version, safety_margin=cfg.margin, max_duration_s=cfg.max_duration_s)
+        seed = cfg.seed if cfg.seed is not None else record.id
+        pipe = Pipeline(grid, params, cfg.targets, self.models.muscles(),
+                        PipelineConfig(balancer=cfg.balancer, game=game), np.random.default_rng(seed))
+        upper_arm = getattr(patient, "upper_arm_m", None)
+        setup = robot_setup(cfg.robot_setup, upper_arm) if record.mode == "robot" else None
+        geometry = {"side": getattr(patient, "side", None), "upper_arm_m": upper_arm,
+                    "forearm_m": getattr(patient, "forearm_m", None), "hand_m": getattr(patient, "hand_m", None),
+                    "mass_kg": getattr(patient, "mass_kg", None), "sex": getattr(patient, "sex", None),
+                    "robot_setup": None if setup is None else setup_json(setup)}
+        runner = SessionRunner(record.id, record.mode, record.device_id, pipe, hub=self.hub, sessions=self.sessions,
+                               samples=self.samples, setup=setup, geometry=geometry,
+                               rating_period_s=cfg.rating_period_s)
+        with self._lock:
+            self._runners[record.id] = runner
+        runner.start()
+        return runner
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        """End every live session as ``interrupted`` (server shutdown) and wait for the threads."""
+        for runner in self.list():
+            if not runner.ended:
+                runner.request("shutdown", timeout_s)
+        for runner in self.list():
+            runner.thread.join(timeout_s)

@@ -1,0 +1,92 @@
+"""The models every session shares (static force grid, Peternel parameters, muscle table) and the
+per-session muscle model (a fresh RMR solver: it keeps warm-start and activation state).
+
+The grid is loaded from the cache or built once, in a background thread started with the server, so
+the first session does not wait on the HTTP request; :meth:`ModelStore.wait` blocks until it is ready.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+
+import numpy as np
+
+from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid
+from cuffguard.fatigue.muscle_groups import thesis_params
+from cuffguard.fatigue.peternel import PeternelParams
+from cuffguard.session.pipeline import MuscleSample
+
+log = logging.getLogger(__name__)
+
+
+class SolverMuscles:
+    """The RMR solver as a pipeline :data:`~cuffguard.session.pipeline.MuscleModel` (grid bundle order)."""
+
+    def __init__(self, solver, bundle_names: tuple[str, ...]) -> None:
+        self.solver = solver
+        self.cols = [solver.names.index(b) for b in bundle_names]
+
+    def __call__(self, q, qd, wrench, dt_s: float) -> MuscleSample:
+        r = self.solver.solve(q, qd=qd, wrench_brace=wrench, dt_s=dt_s if dt_s > 0 else None)
+        forces = r.forces_n[self.cols]
+        if not r.ok or not np.all(np.isfinite(forces)):
+            return MuscleSample(np.full(len(self.cols), np.nan), None, False)
+        return MuscleSample(forces, r.activations[self.cols], True)
+
+
+class ModelStore:
+    """Grid, parameters and table, loaded once per server process."""
+
+    def __init__(self, resolution_deg: float = 5.0) -> None:
+        self.resolution_deg = resolution_deg
+        self.grid: StaticForceGrid | None = None
+        self.params: PeternelParams | None = None
+        self.versions: dict = {}
+        self.error: str | None = None
+        self._table = None
+        self._ready = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def start(self) -> None:
+        """Load (or build) the models in a background thread."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._load, name="session-models", daemon=True)
+            self._thread.start()
+
+    def _load(self) -> None:
+        try:
+            from cuffguard.modeltools.table_io import load_table
+            from cuffguard.session.grid_cache import load_or_build_grid
+
+            axes = GridAxes.thesis(np.deg2rad(self.resolution_deg))
+            grid, key = load_or_build_grid(axes, progress=False)
+            self._table = load_table()
+            self.grid, self.params = grid, thesis_params(names=grid.names)
+            self.versions = {"table_hash": self._table.content_hash, "grid_key": key,
+                             "grid_resolution_deg": self.resolution_deg, "bundles": list(grid.names)}
+        except Exception as exc:  # reported to whoever waits
+            log.exception("could not load the session models")
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self._ready.set()
+
+    def wait(self, timeout_s: float | None = None) -> bool:
+        """True once the models are ready (False on timeout); raises RuntimeError if loading failed."""
+        self.start()
+        if not self._ready.wait(timeout_s):
+            return False
+        if self.error is not None:
+            raise RuntimeError(f"session models unavailable: {self.error}")
+        return True
+
+    def muscles(self) -> SolverMuscles:
+        """A fresh muscle model for one session."""
+        from cuffguard.biomech.shoulder_dynamics import ShoulderArm
+        from cuffguard.muscles.geometry import MuscleGeometry
+        from cuffguard.muscles.rmr import RMRSolver
+
+        self.wait()
+        assert self.grid is not None
+        solver = RMRSolver(MuscleGeometry(self._table), ShoulderArm(self._table))
+        return SolverMuscles(solver, self.grid.names)

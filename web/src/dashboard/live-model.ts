@@ -1,0 +1,124 @@
+// The live session's data outside Preact: the socket, the newest frame and board (newest wins),
+// the fatigue history for the plots, the recent events. The view polls it at ~10 Hz; the mirror
+// draws from it every animation frame.
+import { signal } from "@preact/signals";
+import type uPlot from "uplot";
+import { api } from "../lib/api";
+import type { BoardData, Pieces } from "../lib/board";
+import type { BoardMsg, EventMsg, LiveMessage, SessionFrame } from "../lib/messages";
+import type { SamplesPage, SessionEvent } from "../lib/rest";
+import { Latest } from "../lib/store";
+import { LiveSocket, type SocketStatus } from "../lib/ws";
+
+const MAX_POINTS = 40_000;
+
+export class LiveModel {
+  readonly frame = new Latest<SessionFrame>();
+  readonly boardMsg = new Latest<BoardMsg>();
+  readonly status = signal<SocketStatus>("connecting");
+  readonly events = signal<SessionEvent[]>([]);
+  readonly error = signal<string | null>(null);
+  private readonly t: number[] = [];
+  private readonly series: number[][];
+  private socket: LiveSocket<LiveMessage> | null = null;
+  private dirty = false;
+
+  constructor(readonly sessionId: number, readonly groups: string[], readonly targets: Record<string, number>) {
+    this.series = groups.map(() => []);
+  }
+
+  start(backfill: boolean): void {
+    api.get<SessionEvent[]>(`/sessions/${this.sessionId}/events`)
+      .then((ev) => { this.events.value = [...ev, ...this.events.value].slice(-200); })
+      .catch(() => { /* shown via the socket's events */ });
+    if (backfill) void this.backfill();
+    this.socket = new LiveSocket<LiveMessage>(`/api/v1/sessions/${this.sessionId}/live`, {
+      onMessage: (m) => this.onMessage(m),
+      onStatus: (s, code) => {
+        this.status.value = s;
+        if (s === "open") this.frame.resetSeq();
+        if (s === "final") this.error.value = code === 4401 ? "Signed out: sign in again." : `Live view refused (${code}).`;
+      },
+    });
+  }
+
+  close(): void { this.socket?.close(); }
+
+  private onMessage(m: LiveMessage): void {
+    if (m.type === "session_frame") {
+      if (this.frame.put(m, m.seq)) this.append(m);
+    } else if (m.type === "board") {
+      this.boardMsg.put(m);
+    } else if (m.type === "event") {
+      this.events.value = [...this.events.value, { t_s: m.t_s, kind: m.kind, detail: m.detail }].slice(-200);
+    } else if (m.type === "error") {
+      this.error.value = m.detail;
+    }
+  }
+
+  private append(f: SessionFrame): void {
+    const last = this.t[this.t.length - 1];
+    if (last !== undefined && f.t_s <= last) return;
+    this.t.push(f.t_s);
+    this.groups.forEach((g, i) => this.series[i]!.push(f.fatigue[g] ?? NaN));
+    if (this.t.length > MAX_POINTS) {
+      this.t.splice(0, this.t.length - MAX_POINTS);
+      for (const s of this.series) s.splice(0, s.length - MAX_POINTS);
+    }
+    this.dirty = true;
+  }
+
+  /** History since the start (for a page opened mid-session), from the stored samples. */
+  private async backfill(): Promise<void> {
+    try {
+      const page = await api.get<SamplesPage>(`/sessions/${this.sessionId}/samples?format=json&offset=0&limit=20000`);
+      const ti = page.columns.indexOf("t_s");
+      const gi = this.groups.map((g) => page.columns.indexOf(`fatigue_${g}`));
+      if (ti < 0 || !page.rows.length) return;
+      const first = this.t[0] ?? Infinity;
+      const t: number[] = [];
+      const s: number[][] = this.groups.map(() => []);
+      for (const row of page.rows) {
+        const tv = Number(row[ti]);
+        if (!(tv < first)) break;
+        t.push(tv);
+        gi.forEach((c, i) => s[i]!.push(c >= 0 ? Number(row[c]) : NaN));
+      }
+      this.t.unshift(...t);
+      s.forEach((vals, i) => this.series[i]!.unshift(...vals));
+      this.dirty = true;
+    } catch { /* the live stream is enough */ }
+  }
+
+  /** uPlot data [t, g1, target1, g2, target2, ...], or null when nothing changed. */
+  plotData = (): uPlot.AlignedData | null => {
+    if (!this.dirty) return null;
+    this.dirty = false;
+    const out: (number | null)[][] = [this.t];
+    this.groups.forEach((g, i) => {
+      out.push(this.series[i]!);
+      const target = this.frame.get()?.targets[g] ?? this.targets[g] ?? NaN;
+      out.push(this.t.map(() => target));
+    });
+    return out as uPlot.AlignedData;
+  };
+
+  board = (): BoardData | null => this.boardMsg.get();
+
+  pieces = (): Pieces | null => {
+    const f = this.frame.get();
+    return f ? { player_xy: f.player_xy, enemy_xy: f.enemy_xy, bonus_xy: f.bonus_xy, layer: f.layer,
+                 n_layers: f.n_layers, score: f.score } : null;
+  };
+}
+
+export function eventText(e: SessionEvent | EventMsg): string {
+  const d = e.detail;
+  if (d === null || d === undefined || d === "") return e.kind.replaceAll("_", " ");
+  if (typeof d === "object") {
+    const parts = Object.entries(d as Record<string, unknown>).slice(0, 3)
+      .map(([k, v]) => `${k.replaceAll("_", " ")} ${typeof v === "number" ? +v.toFixed(3) : String(v)}`);
+    return `${e.kind.replaceAll("_", " ")}: ${parts.join(", ")}`;
+  }
+  return `${e.kind.replaceAll("_", " ")}: ${String(d)}`;
+}

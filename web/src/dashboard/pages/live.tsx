@@ -1,0 +1,140 @@
+// The live view (wireframe: shared/design/live-view-wireframe.png): session facts and controls on
+// the left (Start/Pause/Resume/Stop, patient link, safety alert, recent events), fatigue per group
+// against its target, pose and force, the game mirror, and the embedded 3D view below.
+import { useSignal } from "@preact/signals";
+import { useEffect, useMemo } from "preact/hooks";
+import { api, ApiError } from "../../lib/api";
+import { clock, deg, fatigueCaption, label, num, SERIES } from "../../lib/format";
+import type { SessionFrame } from "../../lib/messages";
+import { ENDED, type Patient, type Session } from "../../lib/rest";
+import { Mirror } from "../components/mirror";
+import { Plot, type SeriesDef } from "../components/plot";
+import { eventText, LiveModel } from "../live-model";
+import { PatientLink } from "./patient-link";
+
+function Controls({ id, state, onError }: { id: number; state: string; onError: (e: string | null) => void }) {
+  const pending = useSignal<string | null>(null);
+  const act = (what: string) => async () => {
+    pending.value = what;
+    onError(null);
+    try { await api.post(`/sessions/${id}/${what}`); } catch (e) {
+      onError(e instanceof ApiError ? `${what}: ${e.message}` : String(e));
+    } finally { pending.value = null; }
+  };
+  const b = pending.value !== null;
+  return (
+    <>
+      <div class="controls" role="group" aria-label="Session controls">
+        {state === "created" && <button type="button" class="primary" disabled={b} onClick={act("start")}>Start</button>}
+        {state === "running" && <button type="button" disabled={b} onClick={act("pause")}>Pause</button>}
+        {state === "paused" && <button type="button" class="primary" disabled={b} onClick={act("resume")}>Resume</button>}
+        {(state === "running" || state === "paused") &&
+          <button type="button" class="danger" disabled={b} onClick={act("stop")}>Stop</button>}
+      </div>
+      {pending.value === "start" && <p class="small" role="status">Starting… (the first start loads the muscle models)</p>}
+    </>
+  );
+}
+
+function Facts({ s, f, patient }: { s: Session; f: SessionFrame | null; patient: Patient | null }) {
+  const targets = f?.targets ?? s.targets;
+  const online = f ? f.device_online : null;
+  const rows: [string, preact.ComponentChildren][] = [
+    ["Patient", patient?.code ?? `#${s.patient_id}`],
+    ["Device", <>{s.device_id ?? "browser"}{" · "}
+      <span class={online === false ? "offline" : online ? "online" : "muted"}>
+        {online === null ? "waiting" : online ? "online" : "OFFLINE"}</span></>],
+    ["Mode", `${s.mode} · ${s.version}`],
+    ["Balancer", s.balancer],
+    ["Targets", Object.entries(targets).map(([g, v]) => `${label(g)} ${v.toFixed(2)}`).join(" · ")],
+    ["Margin", s.margin.toFixed(2)],
+    ["Elapsed", clock(f?.t_s ?? 0)],
+    ["Score", f ? f.score.toFixed(0) : "–"],
+    ["Solver failures", String(f?.solver_failures ?? s.solver_failures)],
+  ];
+  return <dl class="facts">{rows.map(([k, v]) => <><dt>{k}</dt><dd>{v}</dd></>)}</dl>;
+}
+
+function PoseForce({ f }: { f: SessionFrame | null }) {
+  const force = f?.force_n;
+  const mag = force ? Math.hypot(force[0] ?? 0, force[1] ?? 0, force[2] ?? 0) : null;
+  return (
+    <dl class="facts readout">
+      <dt>Plane of elevation</dt><dd>{deg(f?.pose_rad[0])}</dd>
+      <dt>Elevation</dt><dd>{deg(f?.pose_rad[1])}</dd>
+      <dt>Axial rotation</dt><dd>{deg(f?.pose_rad[2])}{f ? ` (layer ${f.layer + 1} of ${f.n_layers})` : ""}</dd>
+      <dt>Interaction force</dt><dd>{mag === null ? "–" : `${mag.toFixed(1)} N`}</dd>
+      {f && Object.entries(f.fatigue).map(([g, v]) => <><dt>Fatigue {label(g)}</dt><dd>{num(v, 3)}</dd></>)}
+    </dl>
+  );
+}
+
+export function LiveView({ session, patient, onEnded }: { session: Session; patient: Patient | null; onEnded: () => void }) {
+  const groups = Object.keys(session.targets);
+  const model = useMemo(() => new LiveModel(session.id, groups, session.targets), [session.id]);
+  const snap = useSignal<SessionFrame | null>(null);
+  const actionError = useSignal<string | null>(null);
+  useEffect(() => {
+    model.start(session.state !== "created");
+    const timer = setInterval(() => {
+      const f = model.frame.get();
+      if (f !== snap.value) snap.value = f;
+      if (f && ENDED.has(f.state as Session["state"])) { clearInterval(timer); setTimeout(onEnded, 300); }
+    }, 100);
+    return () => { clearInterval(timer); model.close(); };
+  }, [model]);
+
+  const f = snap.value;
+  const state = f?.state ?? session.state;
+  const series: SeriesDef[] = groups.flatMap((g, i) => [
+    { label: label(g), color: SERIES[i % SERIES.length]! },
+    { label: `${label(g)} target`, color: SERIES[i % SERIES.length]!, dash: [6, 4], width: 1.5 },
+  ]);
+  const safety = f?.safety ?? null;
+  const recent = model.events.value.slice(-8).reverse();
+  return (
+    <>
+      {safety && (
+        <div class="safety-alert" role="alert">
+          <strong>Safety stop:</strong> {safety}
+        </div>
+      )}
+      {f && !f.device_online && state !== "created" && (
+        <div class="device-alert" role="alert">Device {session.device_id} is offline — the session is paused until it is back.</div>
+      )}
+      <div class="live-grid">
+        <aside class="card side" aria-labelledby="session-h">
+          <h1 id="session-h" class="card-title">Session #{session.id} · <span class={`state state-${state}`}>{label(state)}</span></h1>
+          <Facts s={session} f={f} patient={patient} />
+          <Controls id={session.id} state={state} onError={(e) => (actionError.value = e)} />
+          {actionError.value && <p class="error" role="alert">{actionError.value}</p>}
+          {model.error.value && <p class="error" role="alert">{model.error.value}</p>}
+          <p class="muted small" role="status">Live: {model.status.value}</p>
+          <PatientLink sessionId={session.id} />
+          <h2 class="card-title">Recent events</h2>
+          <ol class="events" aria-label="Recent events">
+            {recent.length === 0 && <li class="muted">none yet</li>}
+            {recent.map((e, i) => <li key={i}><span class="t">{clock(e.t_s)}</span> {eventText(e)}</li>)}
+          </ol>
+        </aside>
+        <section class="card" aria-labelledby="fatigue-h">
+          <h2 id="fatigue-h" class="card-title">Fatigue vs target</h2>
+          <Plot title="Fatigue of each protected muscle group over time, dashed lines are the targets"
+                series={series} live={model.plotData} height={230} caption={fatigueCaption(groups)} yLabel="fatigue" y={{ min: 0 }} />
+          <h2 class="card-title">Pose and force</h2>
+          <PoseForce f={f} />
+        </section>
+        <section class="card" aria-labelledby="mirror-h">
+          <h2 id="mirror-h" class="card-title">Game mirror (what the patient sees)</h2>
+          <Mirror source={model} label="Game board as the patient sees it" />
+          <p class="legend small">yellow player · red enemy · green bonus · purple = good area · black = bad
+            {f ? ` · layer ${f.layer + 1}/${f.n_layers} · score ${f.score.toFixed(0)}` : ""}</p>
+        </section>
+        <section class="card span-3d" aria-labelledby="viz-h">
+          <h2 id="viz-h" class="card-title">3D view</h2>
+          <iframe class="viz" src={`/viz/${session.id}/`} title="3D view of the arm, robot and fatigue grid" />
+        </section>
+      </div>
+    </>
+  );
+}
