@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cuffguard.biomech.camera_pipeline import CameraConfig, run, usable_frames
-from cuffguard.biomech.camera_stream import CameraStream
+from cuffguard.biomech.camera_stream import CameraStream, frame_joints
 from cuffguard.biomech.filters import FilterConfig
 from cuffguard.fatigue.consumed_endurance import ce_per_period
 from cuffguard.recordings.synthetic import pointing_protocol
@@ -84,3 +84,11 @@ def test_stream_refuses_what_it_cannot_do_live():
     with pytest.raises(ValueError, match="increasing"):
         stream.step(frame, 1.0)
     assert stream.step({"ShoulderRight": [0, 0, 0]}, 2.0) is None  # missing joints: marked, not invented
+
+
+def test_frame_joints_drops_lost_and_low_confidence_joints():
+    names = ["ShoulderRight", "ElbowRight", "HandRight"]
+    pos = np.array([[0, 1, 2], [np.nan, 0, 0], [1, 1, 1.0]])
+    got = frame_joints(names, pos, np.array([1.0, 1.0, 0.3], np.float32))
+    assert list(got) == ["ShoulderRight"] and got["ShoulderRight"].tolist() == [0, 1, 2]
+    assert list(frame_joints(names, pos, [1.0, 1.0, 0.3], min_confidence=0.2)) == ["ShoulderRight", "HandRight"]

@@ -62,13 +62,24 @@ def test_negative_dt_rejected() -> None:
 def test_thesis_params_match_table_ii() -> None:
     p = thesis_params()
     names = [b for g in PROTECTED_GROUPS.values() for b in g]
-    f = np.array([1000.0 if n.startswith("Infra") else 550.0 for n in names])
+    # The bundles Table II names keep its values; the others their own model F_max (issue 12).
+    f = np.array([{"Infraspinatus_S": 1000.0, "Supraspinatus_A": 550.0, "Infraspinatus_I": 1037.4,
+                   "Supraspinatus_P": 326.2}[n] for n in names])
     assert np.allclose(p.capacity_ns, -f * 10 / math.log(1 - 0.993))
     assert np.allclose(p.threshold_n, 0.1 * f)
     assert (p.recovery_n, p.slowdown, p.sample_time_s) == (0.5, 0.1, pytest.approx(1 / 3))
     with pytest.raises(ValueError, match="TeresMinor"):
         thesis_params(names=["TeresMinor"])
     assert thesis_params(names=["TeresMinor"], f_max_n={"TeresMinor": 200.0}).threshold_n[0] == 20.0
+
+
+def test_model_f_max_constants_are_the_tables() -> None:
+    from cuffguard.fatigue.muscle_groups import MODEL_F_MAX_N
+    from cuffguard.modeltools.table_io import load_table
+
+    t = load_table()
+    for name, f in MODEL_F_MAX_N.items():
+        assert t.f_max_n[t.names.index(name)] == pytest.approx(f, abs=0.05)
 
 
 def test_group_fatigue_is_most_fatigued_bundle() -> None:

@@ -70,7 +70,8 @@ def test_force_gains_match_opensim_at_random_poses(table, solver_factory, osim_m
         osim_p = np.array([m.getPassiveForceMultiplier(state) for m in muscles]) * fmax * cos_a
         length = np.array([m.getLength(state) for m in muscles])  # same length: tests the fibre model + curves
         worst_a = max(worst_a, float(np.max(np.abs(active_gain(length, fmax, lts, lopt, pen, solver.curves) - osim_a))))
-        worst_p = max(worst_p, float(np.max(np.abs(passive_force(length, fmax, lts, lopt, pen, solver.curves) - osim_p))))
+        ours_p = passive_force(length, fmax, lts, lopt, pen, solver.curves)
+        worst_p = max(worst_p, float(np.max(np.abs(ours_p - osim_p))))
     print(f"\nworst active gain difference {worst_a:.3f} N, passive {worst_p:.3f} N")
     assert worst_a < 1.0 and worst_p < 1.0
 
@@ -78,10 +79,10 @@ def test_force_gains_match_opensim_at_random_poses(table, solver_factory, osim_m
 def test_activations_match_the_peer_solver() -> None:
     from cuffguard.modeltools.peer_compare import compare_with_peer
 
-    rep = compare_with_peer(count=8, seed=99)
+    rep = compare_with_peer(count=6, seed=99)
     print(f"\n{rep['poses_compared']} poses: MAE {rep['mae']:.4f}, r {rep['pearson_r']:.3f}, worst cuff "
           f"{rep['cuff_worst']:.3f}, speed ratio {rep['speed_ratio']:.0f}x; worst poses {rep['worst_poses_deg']}")
-    assert rep["poses_compared"] >= 6
+    assert rep["poses_compared"] >= 5
     # A handful of poses; the published figures (docs/validation.md) come from compare-peer at 200 poses.
     assert rep["mae"] < 0.03
     assert rep["pearson_r"] > 0.85

@@ -37,7 +37,7 @@ def test_torque_balance_and_bounds(solver, q, f) -> None:
     assert np.allclose(produced, r.torques_nm, atol=1e-3)
     assert np.all(r.activations >= -1e-9) and np.all(r.activations <= 1 + 1e-9)
     assert np.all(r.forces_n >= -1e-6)
-    assert r.cone_margin_rad >= -1e-3  # stability on: F_GH within the glenoid cone
+    assert r.cone_margin_rad >= -solver.cone.outside_rad - 1e-3  # F_GH within the (pyramid of the) glenoid cone
 
 
 def test_activation_dynamics_bounds_hold(solver) -> None:
@@ -69,7 +69,7 @@ def test_stability_is_active_somewhere_and_holds_when_on(solver, free) -> None:
         if rf.ok and rf.cone_margin_rad < -1e-3:
             violated += 1
             if rs.ok:
-                assert rs.cone_margin_rad >= -1e-3
+                assert rs.cone_margin_rad >= -solver.cone.outside_rad - 1e-3
                 w = solver.options.reserve_weight
                 cost_s = np.sum(rs.activations**2) + w * np.sum(rs.reserves_nm**2)
                 cost_f = np.sum(rf.activations**2) + w * np.sum(rf.reserves_nm**2)

@@ -64,7 +64,8 @@ def make_pipeline(grid, params, targets=0.03, *, version="controller", fail_ever
 def db(tmp_path) -> Database:
     d = Database(tmp_path / "sessions.db")
     with d.transaction() as conn:
-        conn.execute("INSERT INTO users (email, role, password_hash, created_at) VALUES ('c@x.test', 'clinician', 'x', 0)")
+        conn.execute("INSERT INTO users (email, role, password_hash, created_at) "
+                     "VALUES ('c@x.test', 'clinician', 'x', 0)")
         conn.execute("INSERT INTO patients (code, side, sex, mass_kg, upper_arm_m, forearm_m, hand_m, created_at) "
                      "VALUES ('P1', 'right', 'male', 75, 0.28, 0.26, 0.19, 0)")
     yield d

@@ -51,7 +51,7 @@ def test_laptop_session_runs_to_completion_and_stores_everything(db, grid, param
     n = samples.count(rec.id)
     assert n >= 20 * rec.result["duration_s"], "≥ 20 samples per second of session"
     kinds = [e["kind"] for e in samples.events(rec.id)]
-    assert kinds[0] == "start" and kinds[-1] == "end" and "rating" in kinds
+    assert kinds[0] == "start" and kinds[-1] == "end" and "rating" in kinds, samples.events(rec.id)
     frame_schema, board_schema, event_schema = _schema("ws_session_frame"), _schema("ws_board"), _schema("ws_event")
     for f in [f for f in frames if f is not None][::10]:
         jsonschema.validate(f, frame_schema)
@@ -63,7 +63,7 @@ def test_laptop_session_runs_to_completion_and_stores_everything(db, grid, param
 
 
 def test_pause_freezes_the_game_and_only_resume_continues(db, grid, params) -> None:
-    runner, sessions, samples = _runner(db, make_pipeline(grid, params, targets=0.5))
+    runner, sessions, _samples = _runner(db, make_pipeline(grid, params, targets=0.5))
     runner.start()
     try:
         wait_for(lambda: runner.latest_frame()["t_s"] > 0.3, timeout_s=20, what="playing")

@@ -45,8 +45,26 @@ class CameraAdapterConfig(AdapterConfig):
         super().__post_init__()
         if not 0.01 <= self.speed <= 100.0:
             raise ValueError(f"speed must lie in [0.01, 100], got {self.speed}")
-        if self.source.partition(":")[0] not in ("replay", "synthetic", "webcam"):
-            raise ValueError(f"source must be replay:FILE, synthetic:PROTOCOL or webcam:INDEX, got {self.source!r}")
+        check_source(self.source)
+
+
+def check_source(spec: str) -> None:
+    """ValueError with the reason when ``spec`` cannot work (checked before anything is opened)."""
+    import importlib.util
+    from pathlib import Path
+
+    kind, _, arg = spec.partition(":")
+    if kind not in ("replay", "synthetic", "webcam") or not arg:
+        raise ValueError(f"source must be replay:FILE, synthetic:PROTOCOL or webcam:INDEX, got {spec!r}")
+    if kind == "replay" and not Path(arg).is_file():
+        raise ValueError(f"replay source: no such recording: {arg}")
+    if kind == "synthetic" and arg not in ("pointing", "hold", "sweep"):
+        raise ValueError(f"unknown synthetic protocol {arg!r}; known: pointing, hold, sweep")
+    if kind == "webcam":
+        if not arg.isdigit():
+            raise ValueError(f"webcam index must be a number, got {arg!r}")
+        if importlib.util.find_spec("mediapipe") is None or importlib.util.find_spec("cv2") is None:
+            raise ValueError("webcam source needs the optional extra: pip install 'cuffguard[webcam]'")
 
 
 @register

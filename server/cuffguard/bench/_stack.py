@@ -65,6 +65,8 @@ class Stack:
     children: list[subprocess.Popen] = field(default_factory=list)
     client: httpx.Client | None = None
     patient_id: int | None = None
+    #: Zenoh arguments of the server; default: listen on :attr:`zenoh_endpoint` (devices connect there).
+    server_bus: list[str] | None = None
 
     @property
     def db_path(self) -> Path:
@@ -74,11 +76,15 @@ class Stack:
     def base_url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
-    def start_server(self, *extra: str, timeout_s: float = 90.0) -> subprocess.Popen:
-        """(Re)start the server on the same port, bus endpoint and database."""
+    def start_server(self, *extra: str, timeout_s: float = 90.0, env: dict[str, str] | None = None) -> subprocess.Popen:
+        """(Re)start the server on the same port, bus endpoint and database (``env`` adds variables)."""
+        import os
+
         create_user(self.db_path)
-        self.server = subprocess.Popen([*CLI, "server", "--port", str(self.port), "--listen", self.zenoh_endpoint,
-                                        "--db", str(self.db_path), "--log-level", "warning", *extra])
+        bus = self.server_bus if self.server_bus is not None else ["--listen", self.zenoh_endpoint]
+        self.server = subprocess.Popen([*CLI, "server", "--port", str(self.port), *bus,
+                                        "--db", str(self.db_path), "--log-level", "warning", *extra],
+                                       env={**os.environ, **(env or {})})
         wait_until(lambda: self.server.poll() is not None or
                    httpx.get(self.base_url + "/api/v1/health", timeout=2).status_code == 200, timeout_s, "server")
         if self.server.poll() is not None:
@@ -140,7 +146,7 @@ class Stack:
         token = self.api("POST", f"/sessions/{sid}/join")["token"]
         return sid, token
 
-    def start_session(self, session_id: int, timeout_s: float = 180.0) -> dict:
+    def start_session(self, session_id: int, timeout_s: float = 900.0) -> dict:
         """Start a created session; waits while the server is still loading its muscle models."""
         assert self.client is not None
         deadline = time.monotonic() + timeout_s

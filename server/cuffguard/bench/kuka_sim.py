@@ -28,6 +28,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--publish-s", type=float, default=5.0,
                         help="seconds of adapter output to count; 0 skips the Zenoh part (default 5)")
     parser.add_argument("--rate-hz", type=float, default=200.0, help="adapter publish rate to ask for (default 200)")
+    parser.add_argument("--no-reach", action="store_true",
+                        help="skip the reachability of the thesis test poses with the default placement")
+
+
+def _reach() -> dict:
+    """Fraction of the 125 thesis range-of-motion poses the default set-up reaches (robotsim.reach)."""
+    from collections import Counter
+
+    from cuffguard.robotsim.config import SimConfig
+    from cuffguard.robotsim.reach import FORCE_MARGIN_N, reachability, thesis_test_poses
+
+    cfg = SimConfig()
+    poses = thesis_test_poses()
+    rep = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, poses, tool=cfg.tool,
+                       gravity_base=cfg.gravity_base)
+    why = Counter(r for r in rep.reason if r)
+    return {"reachable_fraction": round(rep.fraction, 4), "reach_poses": len(poses),
+            "reach_force_margin_n": FORCE_MARGIN_N, "unreachable_ik": why.get("ik", 0),
+            "unreachable_torque": why.get("torque", 0)}
 
 
 def _sim_speed(sim_s: float, repeats: int) -> dict:
@@ -121,4 +140,6 @@ def run(args: argparse.Namespace) -> dict:
     result = {"sim_dt_s": 0.001, **_sim_speed(args.sim_s, args.repeats)}
     if args.publish_s > 0:
         result.update(_publish_rate(args.publish_s, args.rate_hz))
+    if not getattr(args, "no_reach", False):
+        result.update(_reach())
     return result

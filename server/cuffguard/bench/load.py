@@ -36,6 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="measuring time per level [s] (default 20)")
     parser.add_argument("--rate-hz", type=float, default=50.0, help="device sample rate [Hz] (default 50)")
     parser.add_argument("--warmup-s", type=float, default=3.0, help="settling time before measuring [s]")
+    parser.add_argument("--grid-deg", type=float, default=None,
+                        help="balancer grid step [deg] (default: the server's, 5°; a new grid is built once)")
     parser.add_argument("--sweep", default=None, metavar="N,N,...",
                         help="measure at each of these session counts (ascending, last ≤ --sessions)")
 
@@ -156,7 +158,7 @@ def run(args: argparse.Namespace) -> dict:
         tasks: list[asyncio.Task] = []
         probes: list[Probe] = []
         try:
-            stack.start_server()
+            stack.start_server(env={"CUFFGUARD_GRID_RESOLUTION_DEG": str(args.grid_deg)} if args.grid_deg else None)
             ids = [f"load-{i}" for i in range(levels[-1])]
             stack.start_fleet(ids, args.rate_hz)
             ws_base = stack.base_url.replace("http://", "ws://") + "/api/v1"
@@ -178,7 +180,7 @@ def run(args: argparse.Namespace) -> dict:
             loop.close()
             stack.close()
     out = dict(results[-1])
-    out.update(device_rate_hz=args.rate_hz, seconds=args.seconds, mode="camera",
+    out.update(device_rate_hz=args.rate_hz, seconds=args.seconds, mode="camera", grid_deg=args.grid_deg or 5.0,
                socket_error_samples=[e for p in probes for e in p.errors][:3])
     if len(results) > 1:
         ok = [r["sessions"] for r in results if r["latency_ms_p99"] is not None and r["latency_ms_p99"] <= P99_LIMIT_MS]

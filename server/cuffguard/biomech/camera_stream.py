@@ -110,6 +110,17 @@ class _SubstepTCM:
         return self.state
 
 
+def frame_joints(names: list[str] | tuple[str, ...], positions: ArrayLike, confidence: ArrayLike,
+                 min_confidence: float = 0.5) -> dict[str, NDArray[np.float64]]:
+    """Joint name → position (3,) [m] of one skeleton frame (e.g. a ``skeleton`` bus message), keeping
+    only joints with finite positions and confidence ≥ ``min_confidence``; a frame missing a required
+    joint then makes :meth:`CameraStream.step` return None (a lost frame is not filled in)."""
+    pos = np.asarray(positions, dtype=float).reshape(len(names), 3)
+    conf = np.asarray(confidence, dtype=float).reshape(len(names))
+    return {n: pos[i] for i, n in enumerate(names)
+            if conf[i] >= min_confidence and bool(np.all(np.isfinite(pos[i])))}
+
+
 class CameraStream:
     """Causal camera pipeline (module docstring). ``step(joints, t_s)`` → :class:`CameraSample` or None.
 

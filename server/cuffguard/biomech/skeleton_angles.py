@@ -142,6 +142,18 @@ def arm_angles(u: NDArray[np.float64], f: NDArray[np.float64]) -> NDArray[np.flo
     return np.stack([q1, q2, q3, q4], axis=1)
 
 
+_PI, _TWO_PI = math.pi, 2.0 * math.pi
+
+
+def _nearest(angle: float, prev: float | None) -> float:
+    """``angle`` or ``angle + π`` (the other branch), shifted by 2πk next to ``prev``."""
+    if prev is None:
+        return angle
+    a = prev + (angle - prev + _PI) % _TWO_PI - _PI
+    b = prev + (angle + _PI - prev + _PI) % _TWO_PI - _PI
+    return b if abs(b - prev) < abs(a - prev) else a
+
+
 class ArmAngleTracker:
     """Frame-by-frame joint angles (module docstring: branch continuity, held singular angles and
     unwrapped q2, q4). Causal: each frame's angles depend on it and on the frames before, so the
@@ -153,50 +165,33 @@ class ArmAngleTracker:
         self.eps = math.sin(math.radians(singular_deg))
         self.prev1: float | None = None
         self.prev3: float | None = None
-        self._raw24: tuple[float, float] | None = None
-        self._wrap24 = [0.0, 0.0]
-
-    @staticmethod
-    def _nearest(angle: float, prev: float | None) -> float:
-        """``angle`` or ``angle + π`` (the other branch), shifted by 2πk next to ``prev``."""
-        if prev is None:
-            return angle
-        pi = math.pi
-        best = angle
-        best_d = math.inf
-        for cand in (angle, angle + pi):
-            c = prev + (cand - prev + pi) % (2.0 * pi) - pi
-            if abs(c - prev) < best_d:
-                best, best_d = c, abs(c - prev)
-        return best
-
-    def _unwrap(self, i: int, raw: float, prev_raw: float | None) -> float:
-        if prev_raw is not None:
-            dd = raw - prev_raw
-            if abs(dd) >= math.pi:  # as numpy.unwrap: jumps of π or more are taken modulo 2π
-                self._wrap24[i] += ((dd + math.pi) % (2.0 * math.pi) - math.pi) - dd
-        return raw + self._wrap24[i]
+        self._raw2: float | None = None
+        self._raw4 = 0.0
+        self._wrap2 = 0.0
+        self._wrap4 = 0.0
 
     def step(self, u: tuple[float, float, float], f: tuple[float, float, float]) -> tuple[float, float, float, float]:
         """Angles (q1, q2, q3, q4) [rad] for unit upper-arm ``u`` and forearm ``f`` in frame 0."""
         (ux, uy, uz), (fx, fy, fz) = u, f
         atan2, cos, sin, hypot = math.atan2, math.cos, math.sin, math.hypot
-        held1 = hypot(ux, uy) < self.eps and self.prev1 is not None
-        q1 = self.prev1 if held1 else self._nearest(atan2(uy, ux), self.prev1)
-        c1, s1 = cos(q1), sin(q1)
+        prev1, prev3 = self.prev1, self.prev3
+        q1 = prev1 if (prev1 is not None and hypot(ux, uy) < self.eps) else _nearest(atan2(uy, ux), prev1)
+        c1, s1 = cos(q1), sin(q1)  # type: ignore[arg-type]
         q2 = atan2(-uz, ux * c1 + uy * s1)
         c2, s2 = cos(q2), sin(q2)
         f_x2 = s2 * c1 * fx + s2 * s1 * fy + c2 * fz
         f_y2 = -s1 * fx + c1 * fy
-        held3 = hypot(f_x2, f_y2) < self.eps and self.prev3 is not None
-        q3 = self.prev3 if held3 else self._nearest(atan2(-f_x2, f_y2), self.prev3)
-        q4 = atan2(-(fx * ux + fy * uy + fz * uz), -sin(q3) * f_x2 + cos(q3) * f_y2)
+        q3 = prev3 if (prev3 is not None and hypot(f_x2, f_y2) < self.eps) else _nearest(atan2(-f_x2, f_y2), prev3)
+        q4 = atan2(-(fx * ux + fy * uy + fz * uz), -sin(q3) * f_x2 + cos(q3) * f_y2)  # type: ignore[arg-type]
         self.prev1, self.prev3 = q1, q3
-        prev = self._raw24
-        self._raw24 = (q2, q4)
-        q2u = self._unwrap(0, q2, None if prev is None else prev[0])
-        q4u = self._unwrap(1, q4, None if prev is None else prev[1])
-        return q1, q2u, q3, q4u  # type: ignore[return-value]
+        if self._raw2 is not None:  # as numpy.unwrap: jumps of π or more are taken modulo 2π
+            d2, d4 = q2 - self._raw2, q4 - self._raw4
+            if abs(d2) >= _PI:
+                self._wrap2 += ((d2 + _PI) % _TWO_PI - _PI) - d2
+            if abs(d4) >= _PI:
+                self._wrap4 += ((d4 + _PI) % _TWO_PI - _PI) - d4
+        self._raw2, self._raw4 = q2, q4
+        return q1, q2 + self._wrap2, q3, q4 + self._wrap4  # type: ignore[return-value]
 
 
 def continuous_arm_angles(

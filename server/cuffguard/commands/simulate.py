@@ -48,6 +48,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resolution-deg", type=float, default=5.0, help="balancer grid step")
     p.add_argument("--max-duration-s", type=float, default=1800.0, help="timeout per game (simulated s)")
     p.add_argument("--static-truth", action="store_true", help="true forces from the static grid, not the solver")
+    p.add_argument("--safety-stop", action="store_true",
+                   help="end games at target + margin as live sessions do (default off: the thesis's comparison "
+                   "lets every game run to completion, so baseline SDs are not truncated)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -103,10 +106,12 @@ def _one(task: tuple) -> dict:
     from cuffguard.game.campaign import CampaignConfig, run_campaign
     from cuffguard.game.rules import GameConfig
 
-    case, version, balancer, seed, max_duration = task
+    case, version, balancer, seed, max_duration, safety_stop = task
     forces, stats = _true_forces()
-    cfg = CampaignConfig(version=version, balancer=balancer,
-                         game=GameConfig(version=version, max_duration_s=max_duration))
+    game = GameConfig(version=version, max_duration_s=max_duration)
+    if not safety_stop:
+        game = GameConfig(version=version, max_duration_s=max_duration, safety_margin=math.inf)
+    cfg = CampaignConfig(version=version, balancer=balancer, game=game)
     r = run_campaign(seed, {"infraspinatus": case[0], "supraspinatus": case[1]}, _WORKER["grid"],
                      _WORKER["params"], forces, cfg)
     return {"case": case, "version": version, "overshoot": r.overshoot, "duration_s": r.duration_s,
@@ -174,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
     versions = ["controller", "baseline"] if args.version == "both" else [args.version]
     # Build (or load) the grid once here, with a progress bar, so workers only read the cache.
     load_or_build_grid(GridAxes.thesis(np.deg2rad(args.resolution_deg)), progress=True)
-    tasks = [(case, v, args.balancer, _seed(args.seed, ci, k), args.max_duration_s)
+    tasks = [(case, v, args.balancer, _seed(args.seed, ci, k), args.max_duration_s, args.safety_stop)
              for ci, case in enumerate(cases) for v in versions for k in range(args.runs)]
     workers = max(1, args.workers or os.cpu_count() or 1)
     rows: list[dict] = []

@@ -34,6 +34,9 @@ class StabilityCone:
     axis: Array
     half_angle_rad: float
     normals: Array
+    #: Largest angle [rad] by which a force the pyramid admits can lie outside the circular cone
+    #: (at a vertex; 0 for the inscribed pyramid).
+    outside_rad: float = 0.0
 
     def angle_to_axis(self, force: ArrayLike) -> float:
         """Angle [rad] between ``force`` and the cone axis (nan for a zero force)."""
@@ -78,4 +81,5 @@ def stability_cone(head_center: ArrayLike, glenoid_center: ArrayLike, glenoid_ed
     normals = np.cross(edges, np.roll(edges, -1, axis=0))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     normals *= np.sign(normals @ axis)[:, None]  # inward: the axis itself must satisfy n·F ≥ 0
-    return StabilityCone(axis=axis, half_angle_rad=float(half_angle_rad), normals=normals)
+    outside = math.atan(tan_v) - float(half_angle_rad)
+    return StabilityCone(axis=axis, half_angle_rad=float(half_angle_rad), normals=normals, outside_rad=outside)

@@ -102,10 +102,7 @@ def active_gain(l_mt: ArrayLike, f_max: ArrayLike, l_ts: ArrayLike, l_opt: Array
                 alpha_opt: ArrayLike, curves: TabulatedCurves | None = None) -> NDArray[np.float64]:
     """Tendon force [N] per unit activation: F_max · f_L(l̃) · cos α (shape of ``l_mt``)."""
     lt, cos_a = fibre_state(l_mt, l_ts, l_opt, alpha_opt)
-    if curves is None:
-        fl = np.maximum(np.exp(-((lt - 1.0) ** 2) / GAMMA), FL_FLOOR)
-    else:
-        fl = curves.active_multiplier(lt)
+    fl = np.maximum(np.exp(-((lt - 1.0) ** 2) / GAMMA), FL_FLOOR) if curves is None else curves.active_multiplier(lt)
     return np.asarray(f_max, float) * fl * cos_a
 
 

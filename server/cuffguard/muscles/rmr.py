@@ -8,11 +8,13 @@ Per frame, with geometry interpolated at pose q and the arm's inverse dynamics (
                n_k·(Σ_i d_i·(g_i·a_i + p_i) − F_0) ≥ 0       (stability pyramid, k = faces)
 
 R: moment arms [m]; g_i: force per unit activation [N] (rigid tendon, see
-:mod:`cuffguard.muscles.force_length`); p_i: passive force [N] (off by default); τ: torques from
+:mod:`cuffguard.muscles.force_length`; the model's Millard 2012 curves); p_i: passive fibre force
+[N] (on by default, as the peer solver); τ: torques from
 inverse dynamics [N·m]; d_i: net pull direction of muscle i on the arm; F_0: force the joint would
 carry without muscles (:meth:`ShoulderArm.reaction_force`). The humeral head presses on the glenoid
 with F_GH = Σ d_i·F_i − F_0 [N, ground] — reported as ``reaction_force_n`` — and the stability
-constraint keeps F_GH in the pyramid inscribed in the glenoid cone (:mod:`cuffguard.muscles.cone`).
+constraint keeps F_GH in a pyramid approximating the circular glenoid cone (default: 16 faces
+straddling the circle by ±1 % in tan, :mod:`cuffguard.muscles.cone`).
 
 Activation dynamics (first-order, time constants τ_act = 10 ms, τ_deact = 40 ms as in the
 reference model's Millard muscles): the exact response over dt to full excitation and to none,
@@ -20,10 +22,19 @@ reference model's Millard muscles): the exact response over dt to full excitatio
 bounds what the next frame can reach; ``dt_s=None`` (static pose, first frame) drops them. After a
 failed frame the bounds widen by the time elapsed since the last solved one.
 
-Differences from Belli 2023, documented: d_i is the unit pull of the muscle's path where it leaves
+The peer (BATON's RMR solver, the thesis's solver family; compared in docs/validation.md) solves
+the same problem with SLSQP: activations and reserve controls, objective Σ a² + 10·Σ r² (reserve
+actuators of optimal force 1 N·m), muscle force (f_L·f_V·F_max·cos α)·a + f_PE·F_max·cos α with
+rigid tendons, the induced coordinate accelerations equal to the wanted ones within a relative
+tolerance (0.1 %, retried at 0.5 %), and OpenSim's glenohumeral joint reaction inside the circular
+cone c = (angle/max angle)² − 1 ≤ 0. At the solution the accelerations are the wanted ones, so its
+constraint is our torque balance (τ from inverse dynamics) and its joint reaction is our F_GH
+(checked against OpenSim's joint reaction with the accelerations held at zero).
+
+Differences from the peer, documented: d_i is the unit pull of the muscle's path where it leaves
 the arm (from the OpenSim path incl. wrap points, tabulated), not recomputed from path points per
-frame; the cone is the inscribed ``faces``-sided pyramid; force–velocity is neglected; reserves
-are unbounded with weight w_r (default 100 per (N·m)², so they only carry what muscles cannot);
+frame; the cone is a ``faces``-sided pyramid; force–velocity is neglected (f_V = 1 at the static
+poses compared); reserves are unbounded with weight w_r (default 10 per (N·m)², as the peer);
 the reported reserves are τ − Σ R·F, i.e. they also absorb osqp's primal residual, so the torque
 balance holds exactly. ``objective_scale`` (default 0.03) trades a little optimality (worst grid
 pose 1.4 % of F_max from the unscaled solution) for far fewer ADMM iterations near the cone's edge.

@@ -38,7 +38,8 @@ def static_forces(solver: RMRSolver, poses: ArrayLike, accurate: bool = False) -
     taus, f0s = solver.arm.static_loads(np.minimum(np.maximum(poses, lo_b), hi_b))
     fmax, lts, lopt, pen = solver._params
     gains = active_gain(lengths, fmax, lts, lopt, pen, solver.curves)
-    fps = passive_force(lengths, fmax, lts, lopt, pen, solver.curves) if solver.options.passive else np.zeros_like(gains)
+    fps = (passive_force(lengths, fmax, lts, lopt, pen, solver.curves) if solver.options.passive
+           else np.zeros_like(gains))
     lo, hi = np.full(solver.n, solver.options.min_activation), np.ones(solver.n)
     out = np.full((len(poses), solver.n), np.nan)
     realtime = solver.options.objective_scale

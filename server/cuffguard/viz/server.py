@@ -261,3 +261,14 @@ class LazyMuscleLines:
                     log.exception("viz: muscle table unavailable, no lines of action")
                     self._failed = True
         return {} if self._lines is None else self._lines(q)
+
+
+def decode_batch(raw: bytes) -> list[dict]:
+    """The messages of one viser WebSocket frame (zstd-compressed msgpack + raw buffers), as dicts with
+    ``type`` and (for scene messages) ``name``; binary arrays stay placeholders. For headless clients."""
+    import zstandard
+
+    compressed_len = int.from_bytes(raw[8:16], "little")
+    inner = zstandard.ZstdDecompressor().decompress(raw[16:16 + compressed_len],
+                                                    max_output_size=int.from_bytes(raw[:8], "little"))
+    return list(msgspec.msgpack.decode(inner).get("messages", ()))

@@ -116,9 +116,15 @@ export function eventText(e: SessionEvent | EventMsg): string {
   const d = e.detail;
   if (d === null || d === undefined || d === "") return e.kind.replaceAll("_", " ");
   if (typeof d === "object") {
+    if (Object.keys(d).length === 0) return e.kind.replaceAll("_", " ");
     const parts = Object.entries(d as Record<string, unknown>).slice(0, 3)
       .map(([k, v]) => `${k.replaceAll("_", " ")} ${typeof v === "number" ? +v.toFixed(3) : String(v)}`);
     return `${e.kind.replaceAll("_", " ")}: ${parts.join(", ")}`;
   }
   return `${e.kind.replaceAll("_", " ")}: ${String(d)}`;
+}
+
+/** The fatigue axis shows at least up to the highest target plus the safety margin. */
+export function topOf(s: { targets: Record<string, number>; margin: number }): number {
+  return Math.max(0, ...Object.values(s.targets)) + s.margin;
 }

@@ -86,6 +86,8 @@ export interface NewSession {
   balancer: "thesis" | "predictive";
   margin: number;
   max_duration_s: number;
+  /** Seconds between the patient's 0–10 exertion prompts. */
+  rating_period_s?: number;
 }
 
 export interface SessionEvent {

@@ -30,7 +30,11 @@ async def _receive(websocket: WebSocket, manager: SessionManager, session_id: in
     with contextlib.suppress(WebSocketDisconnect, RuntimeError):
         while True:
             text = await websocket.receive_text()
-            if on_text is None:
+            if on_text is None:  # the clinician's stream takes no messages: say so and count it
+                runner = manager.get(session_id)
+                if runner is not None:
+                    runner.count_bad_input()
+                await websocket.send_json({"type": "error", "detail": "this stream takes no messages"})
                 continue
             reply = on_text(text, manager.get(session_id))
             if reply is not None:

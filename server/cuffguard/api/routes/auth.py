@@ -75,7 +75,7 @@ def me(user: CurrentUserDep, request: Request, response: Response) -> dict:
 
 
 @router.post("/auth/logout", status_code=status.HTTP_204_NO_CONTENT)
-def logout(user: CurrentUserDep, request: Request, response: Response, db: DbDep) -> Response:
+def logout(user: CurrentUserDep, request: Request, db: DbDep) -> Response:
     AuthSessionRepository(db).delete(request.cookies[SESSION_COOKIE])
     AuditRepository(db).record(user.id, "auth.logout", client=client_address(request))
     response = Response(status_code=status.HTTP_204_NO_CONTENT)

@@ -105,10 +105,8 @@ def viz_no_slash(session_id: int) -> RedirectResponse:
 @router.get("/viz/{session_id}/{path:path}")
 async def viz_static(session_id: int, request: Request, user: CurrentUserDep, path: str = "") -> Response:
     viz = _viz(request.app)
-    if not path:  # one audit row per page open, not per asset
-        await run_in_threadpool(_authorise, request.app, user, session_id, "viz.page", client_address(request))
-    elif session_patient(request.app, session_id) is None:
-        raise HTTPException(status.HTTP_404_NOT_FOUND, SESSION_NOT_FOUND)
+    # viser's client is one self-contained index.html, so this is about one audited request per page open.
+    await run_in_threadpool(_authorise, request.app, user, session_id, "viz.page", client_address(request))
     url = f"{viz.upstream_http}/{urllib.parse.quote(path)}"
     # Streamed raw, so a gzip body from viser reaches the browser still encoded (with its header).
     async with httpx.AsyncClient(timeout=10.0) as client, client.stream(

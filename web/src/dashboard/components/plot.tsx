@@ -16,7 +16,8 @@ interface Props {
   markers?: Marker[];
   height?: number;
   yLabel?: string;
-  y?: { min?: number; max?: number };
+  /** y from `min` (default 0) to at least `atLeast`, growing with the data (×1.1 headroom). */
+  y?: { min?: number; max?: number; atLeast?: number };
   y2?: { label: string; min: number; max: number };
   xLabel?: string;
   /** A caption instead of uPlot's legend (e.g. "purple infraspinatus · dashed = targets"). */
@@ -30,6 +31,7 @@ function drawMarkers(u: uPlot, markers: Marker[]): void {
   ctx.save();
   ctx.font = `${11 * dpr}px system-ui, sans-serif`;
   ctx.textBaseline = "top";
+  const right = u.bbox.left + u.bbox.width;
   let lastX = -Infinity;
   for (const m of markers) {
     const x = Math.round(u.valToPos(m.t, "x", true));
@@ -40,7 +42,10 @@ function drawMarkers(u: uPlot, markers: Marker[]): void {
     ctx.beginPath(); ctx.moveTo(x, top); ctx.lineTo(x, top + height); ctx.stroke();
     if (x - lastX > 60 * dpr) {
       ctx.fillStyle = m.color ?? "#5c4800";
-      ctx.fillText(m.text, x + 3 * dpr, top + 2 * dpr);
+      const w = ctx.measureText(m.text).width;
+      const leftSide = x + 3 * dpr + w > right;  // near the right edge: label to the left of the line
+      ctx.textAlign = leftSide ? "right" : "left";
+      ctx.fillText(m.text, leftSide ? x - 3 * dpr : x + 3 * dpr, top + 2 * dpr);
       lastX = x;
     }
   }
@@ -56,8 +61,10 @@ export function Plot(props: Props) {
   useEffect(() => {
     const el = box.current;
     if (!el) return;
-    const scales: uPlot.Scales = { x: { time: false }, y: { auto: props.y === undefined,
-      range: props.y ? [props.y.min ?? 0, props.y.max ?? 1] : undefined } };
+    const yr = props.y;
+    const yRange: uPlot.Range.Function | undefined = yr === undefined ? undefined
+      : (_u, _lo, hi) => [yr.min ?? 0, yr.max ?? Math.max(yr.atLeast ?? 0, Number.isFinite(hi) ? hi : 0, 1e-3) * 1.1];
+    const scales: uPlot.Scales = { x: { time: false }, y: { auto: yr === undefined, range: yRange } };
     const axes: uPlot.Axis[] = [
       { label: props.xLabel ?? "time [s]", stroke: "#3d3a4a", grid: { stroke: "#e4e1ee" } },
       { label: props.yLabel, stroke: "#3d3a4a", grid: { stroke: "#e4e1ee" } },

@@ -9,7 +9,7 @@ import type { SessionFrame } from "../../lib/messages";
 import { ENDED, type Patient, type Session } from "../../lib/rest";
 import { Mirror } from "../components/mirror";
 import { Plot, type SeriesDef } from "../components/plot";
-import { eventText, LiveModel } from "../live-model";
+import { eventText, LiveModel, topOf } from "../live-model";
 import { PatientLink } from "./patient-link";
 
 function Controls({ id, state, onError }: { id: number; state: string; onError: (e: string | null) => void }) {
@@ -120,7 +120,7 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
         <section class="card" aria-labelledby="fatigue-h">
           <h2 id="fatigue-h" class="card-title">Fatigue vs target</h2>
           <Plot title="Fatigue of each protected muscle group over time, dashed lines are the targets"
-                series={series} live={model.plotData} height={230} caption={fatigueCaption(groups)} yLabel="fatigue" y={{ min: 0 }} />
+                series={series} live={model.plotData} height={230} caption={fatigueCaption(groups)} yLabel="fatigue" y={{ min: 0, atLeast: topOf(session) }} />
           <h2 class="card-title">Pose and force</h2>
           <PoseForce f={f} />
         </section>

@@ -11,7 +11,7 @@ export const GROUPS = ["infraspinatus", "supraspinatus"] as const;
 
 interface Form {
   device_id: string; mode: SessionMode; version: "controller" | "baseline"; balancer: "thesis" | "predictive";
-  margin: string; max_duration_s: string; targets: Record<string, string>;
+  margin: string; max_duration_s: string; rating_period_s: string; targets: Record<string, string>;
 }
 
 function modeFor(d: DeviceSummary | undefined): SessionMode {
@@ -23,7 +23,7 @@ export function NewSessionForm({ patientId, devices }: { patientId: number; devi
   const first = devices.find((d) => d.online);
   const form = useSignal<Form>({
     device_id: first?.id ?? "", mode: modeFor(first), version: "controller", balancer: "predictive",
-    margin: "0.05", max_duration_s: "900", targets: Object.fromEntries(GROUPS.map((g) => [g, "0.20"])),
+    margin: "0.05", max_duration_s: "900", rating_period_s: "60", targets: Object.fromEntries(GROUPS.map((g) => [g, "0.20"])),
   });
   const errors = useSignal<Record<string, string>>({});
   const busy = useSignal(false);
@@ -39,6 +39,7 @@ export function NewSessionForm({ patientId, devices }: { patientId: number; devi
       patient_id: patientId, device_id: f.mode === "laptop" ? null : f.device_id || null, mode: f.mode,
       targets: Object.fromEntries(Object.entries(f.targets).map(([g, v]) => [g, Number(v)])),
       version: f.version, balancer: f.balancer, margin: Number(f.margin), max_duration_s: Number(f.max_duration_s),
+      rating_period_s: Number(f.rating_period_s),
     };
     try {
       const s = await api.post<Session>("/sessions", body);
@@ -105,6 +106,11 @@ export function NewSessionForm({ patientId, devices }: { patientId: number; devi
         <input id="ns-duration" type="number" min="10" max="7200" step="1" required value={f.max_duration_s}
                {...described("ns-duration", { error: err("max_duration_s") })}
                onInput={(e) => set({ max_duration_s: e.currentTarget.value })} />
+      </Field>
+      <Field id="ns-rating" label="Exertion prompt every [s]" error={err("rating_period_s")}>
+        <input id="ns-rating" type="number" min="1" max="3600" step="1" required value={f.rating_period_s}
+               {...described("ns-rating", { error: err("rating_period_s") })}
+               onInput={(e) => set({ rating_period_s: e.currentTarget.value })} />
       </Field>
       {(err("_") || err("patient_id")) && <p class="error span2" role="alert">{err("_") ?? err("patient_id")}</p>}
       <div class="span2 actions">

@@ -5,6 +5,7 @@ import { fatigueCaption, label, num, when } from "../../lib/format";
 import { ENDED, type Patient, type Session } from "../../lib/rest";
 import { Problem, useLoad } from "../components/common";
 import { Plot } from "../components/plot";
+import { topOf } from "../live-model";
 import { Link } from "../router";
 import { fatiguePlot, isRating, loadSessionData, markers, ratingValue } from "../session-data";
 import { EventList, fatigueSeries, ResultTable } from "./review";
@@ -42,7 +43,7 @@ export function ReportPage({ id }: { id: number }) {
           <h2>Fatigue vs target</h2>
           {d.data && <Plot title="Fatigue of each protected group over the session" series={fatigueSeries(groups)}
                            data={fatiguePlot(d.data, groups, session.targets)} markers={markers(d.data.events)} caption={fatigueCaption(groups)}
-                           height={260} yLabel="fatigue" y={{ min: 0 }} />}
+                           height={260} yLabel="fatigue" y={{ min: 0, atLeast: topOf(session) }} />}
           <h2>Exertion ratings</h2>
           {ratings.length === 0 ? <p>No ratings given.</p> : (
             <p>{ratings.map((e) => `${Math.round(e.t_s)} s: ${ratingValue(e) ?? "?"}/10`).join(" · ")}</p>

@@ -10,7 +10,7 @@ import type { Patient, Session, SessionEvent } from "../../lib/rest";
 import { Problem, useLoad } from "../components/common";
 import { PathMap } from "../components/path-map";
 import { Plot, type SeriesDef } from "../components/plot";
-import { eventText } from "../live-model";
+import { eventText, topOf } from "../live-model";
 import { Link } from "../router";
 import { fatiguePlot, isRating, loadSessionData, markers, ratingValue, type SessionData, stride, thin } from "../session-data";
 
@@ -80,7 +80,7 @@ function Plots({ s, d }: { s: Session; d: SessionData }) {
       <section class="card" aria-labelledby="rf-h">
         <h2 id="rf-h" class="card-title">Fatigue vs target (whole session; events and ratings on the time axis)</h2>
         <Plot title="Fatigue of each protected group over the whole session" series={fatigueSeries(groups)}
-              data={fatigue} markers={mk} height={260} caption={fatigueCaption(groups)} yLabel="fatigue" y={{ min: 0 }} />
+              data={fatigue} markers={mk} height={260} caption={fatigueCaption(groups)} yLabel="fatigue" y={{ min: 0, atLeast: topOf(s) }} />
       </section>
       <div class="cols">
         <section class="card" aria-labelledby="rs-h">

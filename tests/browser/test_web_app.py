@@ -1,0 +1,248 @@
+"""The web app over a real server, a real ``kuka-sim --patient input`` device and Debian's chromium:
+routes, sign-in, patients, a robot session from creation to report, and the patient's game.
+
+Screenshots of each surface go to docs/screenshots/ (shown in docs/clinician-guide.md)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from pathlib import Path
+
+import httpx
+import pytest
+
+from tests.browser.conftest import DEVICE, ConsoleLog, WebServer, shot, sign_in
+from tests.conftest import CUFFGUARD
+from tests.helpers import stop_process, wait_for
+
+pytestmark = pytest.mark.browser
+DESKTOP = {"width": 1280, "height": 800}
+TABLET = {"width": 1024, "height": 768}
+PATIENT = {"code": "WEB-7", "side": "right", "sex": "female", "mass_kg": 64.0, "upper_arm_m": 0.28,
+           "forearm_m": 0.25, "hand_m": 0.18}
+
+
+def _changes(locator, what: str, timeout_s: float = 20) -> None:
+    """Wait until the element looks different from now (a canvas that is being redrawn)."""
+    first = locator.screenshot()
+    wait_for(lambda: locator.screenshot() != first, timeout_s=timeout_s, interval_s=0.3, what=what)
+
+
+def test_app_routes_answer_their_page_and_api_is_untouched(web_server: WebServer) -> None:
+    base = web_server.base_url
+    for path in ("/login", "/patients", "/patients/1", "/sessions/1", "/sessions/1/report", "/devices"):
+        r = httpx.get(base + path)
+        assert r.status_code == 200 and "/dashboard.js" in r.text, path
+    r = httpx.get(base + "/play/some-token")
+    assert r.status_code == 200 and "/play.js" in r.text and "/dashboard.js" not in r.text
+    assert httpx.get(base + "/dashboard.js").headers["content-type"].startswith("text/javascript")
+    assert httpx.get(base + "/api/v1/patients").status_code == 401  # the API keeps its own answers
+    assert httpx.get(base + "/api/v1/no-such-route").status_code == 404
+    assert httpx.get(base + "/patients/1/extra").status_code == 404
+
+
+def test_a_bad_play_link_says_so(chromium, web_server: WebServer) -> None:
+    log = ConsoleLog()
+    ctx = chromium.new_context(viewport=TABLET)
+    try:
+        page = log.watch(ctx.new_page())
+        page.goto(web_server.base_url + "/play/not-a-real-token")
+        page.get_by_role("heading", name="This link does not work").wait_for(timeout=15_000)
+    finally:
+        ctx.close()
+    assert not log.errors
+
+
+def test_devices_page_shows_a_device_moving(chromium, web_server: WebServer) -> None:
+    adapter = subprocess.Popen([*CUFFGUARD, "adapter", "synthetic", "--id", "synth-web", "--connect",
+                                web_server.zenoh_endpoint, "--rate-hz", "50", "--period-s", "4"])
+    log = ConsoleLog()
+    ctx = chromium.new_context(viewport=DESKTOP)
+    try:
+        page = log.watch(ctx.new_page())
+        page.goto(web_server.base_url + "/devices")
+        page.wait_for_url(re.compile(r"/login\?next=%2Fdevices"))
+        sign_in(page, web_server)
+        page.wait_for_url(re.compile(r"/devices$"))
+        page.get_by_role("button", name="Check synth-web").click(timeout=30_000)
+        page.wait_for_function("() => document.getElementById('board')?.dataset.x !== undefined", timeout=15_000)
+        seen = set()
+
+        def moved() -> bool:
+            seen.add(page.locator("#board").get_attribute("data-x"))
+            return len(seen) >= 4
+
+        wait_for(moved, timeout_s=15, interval_s=0.1, what="the device's dot to move")
+        assert page.locator("#pe").inner_text().endswith("°")
+        assert "online" in page.locator('tr[data-device="synth-web"]').inner_text()
+        shot(page, "devices")
+    finally:
+        ctx.close()
+        stop_process(adapter)
+    assert not log.errors
+
+
+def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_server: WebServer) -> None:
+    log = ConsoleLog()
+    clinician = chromium.new_context(viewport=DESKTOP, accept_downloads=True)
+    patient = chromium.new_context(viewport=TABLET)
+    try:
+        page = log.watch(clinician.new_page(), "clinician")
+        # An unauthenticated visit lands on /login and comes back after signing in.
+        page.goto(web_server.base_url + "/patients")
+        page.wait_for_url(re.compile(r"/login\?next=%2Fpatients"))
+        page.get_by_role("heading", name="Sign in").wait_for()
+        shot(page, "login")
+        page.get_by_label("Email").fill(web_server.email)
+        page.get_by_label("Password").fill("not the password")
+        page.get_by_role("button", name="Sign in").click()
+        page.get_by_role("alert").filter(has_text="not right").wait_for()
+        log.errors.clear()  # the browser logs the refused sign-in (401) itself
+        sign_in(page, web_server)
+        page.wait_for_url(re.compile(r"/patients$"))
+
+        # New patient (a bad value first: the server's 422 shows next to its field).
+        page.get_by_role("button", name="New patient").click()
+        page.get_by_label("Code").fill(PATIENT["code"])
+        for label, key in (("Body mass [kg]", "mass_kg"), ("Upper arm [m]", "upper_arm_m"),
+                           ("Forearm [m]", "forearm_m"), ("Hand [m]", "hand_m")):
+            page.get_by_label(label).fill(str(PATIENT[key]))
+        page.get_by_role("button", name="Create patient").click()
+        page.wait_for_url(re.compile(r"/patients/\d+$"))
+        patient_id = int(page.url.rsplit("/", 1)[1])
+        page.get_by_role("heading", name=re.compile(PATIENT["code"])).wait_for()
+        page.goto(web_server.base_url + "/patients")
+        page.get_by_label("Search patients").fill("web-7")
+        page.get_by_role("link", name=PATIENT["code"]).wait_for()
+        shot(page, "patients")
+        page.get_by_role("link", name=PATIENT["code"]).click()
+
+        # New session: a target above 0.5 warns; a bad margin is refused inline by the server.
+        page.get_by_role("button", name="New session").click()
+        page.get_by_label("Device").select_option(DEVICE)
+        page.get_by_label("Target: infraspinatus").fill("0.6")
+        page.get_by_text("Above 0.5").wait_for()
+        page.get_by_label("Target: infraspinatus").fill("0.08")
+        page.get_by_label("Target: supraspinatus").fill("0.08")
+        page.get_by_label("Maximum duration [s]").fill("120")
+        shot(page, "patient", full_page=True)
+        page.get_by_role("button", name="Create session").click()
+        page.wait_for_url(re.compile(r"/sessions/\d+$"))
+        session_id = int(page.url.rsplit("/", 1)[1])
+
+        # Live view: the patient link, Start, the 3D view's slot.
+        assert "/viz/" in (page.locator("iframe").get_attribute("src") or "")
+        page.get_by_role("button", name="Make patient link").click()
+        link = page.get_by_label(re.compile("Send this to the patient")).input_value()
+        assert re.search(r"/play/[\w-]+$", link)
+        page.get_by_role("button", name="Start").click()
+        page.get_by_role("button", name="Pause").wait_for(timeout=120_000)
+
+        # The patient opens the link in another context and steers the virtual patient with the pointer.
+        play = log.watch(patient.new_page(), "patient")
+        play.goto(link + "?intent=1")
+        game = play.locator("#game")
+        play.wait_for_function("() => document.getElementById('game').dataset.x !== undefined", timeout=20_000)
+        box = game.bounding_box()
+        assert box is not None
+        for i in range(30):
+            play.mouse.move(box["x"] + box["width"] * (0.3 + 0.01 * i), box["y"] + box["height"] * (0.7 - 0.01 * i))
+            play.wait_for_timeout(50)
+        _changes(game, "the patient's game canvas to change")
+        shot(play, "play")
+
+        # The clinician's plots and the mirror move.
+        _changes(page.locator("figure.plot canvas").first, "the live fatigue plot to move")
+        _changes(page.locator("canvas.mirror"), "the game mirror to move")
+        wait_for(lambda: page.get_by_text("Plane of elevation").count() > 0 and
+                 page.locator("dl.readout dd").first.inner_text().endswith("°"), timeout_s=10, what="pose readout")
+        shot(page, "live")
+        page.set_viewport_size(TABLET)
+        shot(page, "live-1024")
+        page.set_viewport_size(DESKTOP)
+
+        # Pause and resume, then stop: the page becomes the review.
+        page.get_by_role("button", name="Pause").click()
+        page.get_by_role("button", name="Resume").click(timeout=15_000)
+        page.get_by_role("button", name="Stop").click(timeout=15_000)
+        page.get_by_role("heading", name=re.compile(r"review")).wait_for(timeout=30_000)
+        play.get_by_role("heading", name="Well done!").wait_for(timeout=20_000)
+        shot(play, "play-end")
+        page.locator("figure.plot canvas").first.wait_for()
+        assert page.locator("figure.plot canvas").count() >= 3
+        with page.expect_download(timeout=30_000) as dl:
+            page.get_by_role("button", name="Download CSV").click()
+        lines = Path(dl.value.path()).read_text().splitlines()
+        assert lines[0].startswith("t_s,") and "fatigue_infraspinatus" in lines[0]
+        assert len(lines) > 10
+        with page.expect_download(timeout=30_000) as dl_json:
+            page.get_by_role("button", name="Download JSON").click()
+        assert dl_json.value.suggested_filename.endswith(".json")
+        shot(page, "review", full_page=True)
+
+        # The printable report renders its plot.
+        page.get_by_role("link", name="Printable report").click()
+        page.wait_for_url(re.compile(rf"/sessions/{session_id}/report$"))
+        page.get_by_role("heading", name="CuffGuard session report").wait_for()
+        page.locator("figure.plot canvas").first.wait_for(timeout=20_000)
+        assert PATIENT["code"] in page.locator("main").inner_text()
+        page.emulate_media(media="print")
+        shot(page, "report", full_page=True)
+        page.emulate_media(media="screen")
+
+        stored = web_server.api.get(f"/api/v1/sessions/{session_id}").json()
+        assert stored["patient_id"] == patient_id and stored["state"] == "stopped"
+        # Sign out: the clinician routes send the browser back to /login.
+        page.goto(web_server.base_url + "/patients")
+        page.get_by_role("button", name="Sign out").click()
+        page.wait_for_url(re.compile(r"/login"))
+        page.goto(web_server.base_url + f"/sessions/{session_id}")
+        page.wait_for_url(re.compile(r"/login\?next="))
+    finally:
+        patient.close()
+        clinician.close()
+    assert not log.errors, log.errors
+
+
+def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server: WebServer) -> None:
+    api = web_server.api
+    pid = api.post("/api/v1/patients", json={**PATIENT, "code": "WEB-LAPTOP"}).json()["id"]
+    sid = api.post("/api/v1/sessions", json={"patient_id": pid, "device_id": None, "mode": "laptop",
+                                             "targets": {"infraspinatus": 0.3, "supraspinatus": 0.3},
+                                             "max_duration_s": 300, "rating_period_s": 3}).json()["id"]
+    token = api.post(f"/api/v1/sessions/{sid}/join").json()["token"]
+    log = ConsoleLog()
+    ctx = chromium.new_context(viewport=TABLET)
+    try:
+        play = log.watch(ctx.new_page(), "patient")
+        play.goto(f"{web_server.base_url}/play/{token}")
+        play.get_by_role("heading", name="Get ready").wait_for(timeout=20_000)
+        assert api.post(f"/api/v1/sessions/{sid}/start").status_code == 200
+        play.wait_for_function("() => document.getElementById('game').dataset.x !== undefined", timeout=30_000)
+        game = play.locator("#game")
+        box = game.bounding_box()
+        assert box is not None
+        start_x = float(game.get_attribute("data-x") or 0)
+        play.mouse.move(box["x"] + box["width"] * 0.9, box["y"] + box["height"] * 0.2)
+        wait_for(lambda: float(game.get_attribute("data-x") or 0) > start_x + 20, timeout_s=20,
+                 what="the player to follow the pointer")
+        layer_before = play.locator("#layer").inner_text()
+        play.keyboard.press("ArrowUp")
+        wait_for(lambda: play.locator("#layer").inner_text() != layer_before, timeout_s=10, what="layer change")
+        prompt = play.get_by_role("dialog", name=re.compile("How much effort"))
+        prompt.wait_for(timeout=20_000)
+        assert play.get_by_role("button", name=re.compile("^10: as much effort")).is_visible()
+        shot(play, "play-rating")
+        play.wait_for_timeout(300)
+        play.keyboard.press("1")
+        play.keyboard.press("0")
+        prompt.wait_for(state="hidden", timeout=10_000)
+        ratings = lambda: [e for e in api.get(f"/api/v1/sessions/{sid}/events").json() if e["kind"] == "rating"]  # noqa: E731
+        first = wait_for(ratings, timeout_s=10, what="the rating event")
+        assert first[0]["detail"]["value"] == 10
+        api.post(f"/api/v1/sessions/{sid}/stop")
+        play.get_by_role("heading", name="Well done!").wait_for(timeout=20_000)
+    finally:
+        ctx.close()
+    assert not log.errors, log.errors

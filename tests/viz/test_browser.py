@@ -1,0 +1,73 @@
+"""Headless Chromium (software WebGL) opens a running session's live page, finds the 3D view's iframe,
+and sees a non-blank canvas that changes when the patient moves the arm."""
+
+from __future__ import annotations
+
+import io
+import json
+import tempfile
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+from websockets.sync.client import connect
+
+from tests.browser.conftest import chromium_path
+from tests.helpers import wait_for
+
+#: Software WebGL in headless Debian chromium (ECOSYSTEM-NOTES): without these the canvas stays blank.
+GL_ARGS = ["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+           "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator:
+    from playwright.sync_api import sync_playwright
+
+    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(profile, executable_path=chromium_path(), headless=True,
+                                                        args=GL_ARGS, viewport={"width": 1280, "height": 900})
+        try:
+            yield context
+        finally:
+            context.close()
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float)
+
+
+def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
+    sid, token = viz_server.running_session()
+    browser.add_cookies([{"name": "cg_session", "value": viz_server.owner.cookies["cg_session"],
+                          "url": viz_server.base_url}])
+    page = browser.new_page()
+    page.goto(f"{viz_server.base_url}/sessions/{sid}")
+    iframe = page.locator("iframe[src*='/viz/']")
+    try:
+        iframe.wait_for(state="attached", timeout=30_000)
+    except Exception:
+        page.screenshot(path="/tmp/viz_live.png")
+        raise AssertionError(f"no 3D view iframe on {page.url}: {page.inner_text('body')[:500]}") from None
+    assert iframe.get_attribute("src") == f"/viz/{sid}/"
+    canvas = page.frame_locator("iframe[src*='/viz/']").locator("canvas").first
+    canvas.wait_for(timeout=60_000)
+
+    def rendered() -> np.ndarray | None:
+        px = _pixels(canvas.screenshot())
+        return px if px.std() > 8.0 and px.max() - px.min() > 60 else None  # not a blank / flat canvas
+
+    before = wait_for(rendered, timeout_s=60, interval_s=0.5, what="a non-blank WebGL canvas")
+    with connect(f"ws://127.0.0.1:{viz_server.port}/api/v1/play/{token}") as play:
+        for k in range(25):  # drag the laptop pointer far across the board: the arm swings up and across
+            play.send(json.dumps({"type": "pointer", "xy": [-0.2 + 0.06 * k, 0.3 + 0.05 * k]}))
+            page.wait_for_timeout(80)
+
+        def moved() -> float | None:
+            diff = float(np.abs(_pixels(canvas.screenshot()) - before).mean())
+            return diff if diff > 0.5 else None
+
+        wait_for(moved, timeout_s=30, interval_s=0.5, what="the canvas to change as the arm moves")
+    page.close()
