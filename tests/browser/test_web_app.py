@@ -29,6 +29,23 @@ def _changes(locator, what: str, timeout_s: float = 20) -> None:
     wait_for(lambda: locator.screenshot() != first, timeout_s=timeout_s, interval_s=0.3, what=what)
 
 
+def _start(page, timeout_s: float = 240) -> None:
+    """Press Start until the session runs: the first start of a server may wait for its muscle models
+    (answered 409 "still loading" after 30 s; the page shows it and Start again)."""
+
+    def running() -> bool:
+        if page.get_by_role("button", name="Pause").count():
+            return True
+        start = page.get_by_role("button", name="Start")
+        if start.count() and start.is_enabled():
+            alerts = " ".join(page.get_by_role("alert").all_inner_texts())
+            assert not alerts or "loading" in alerts, f"start refused: {alerts}"
+            start.click()
+        return False
+
+    wait_for(running, timeout_s=timeout_s, interval_s=1.0, what="the session to run")
+
+
 def test_app_routes_answer_their_page_and_api_is_untouched(web_server: WebServer) -> None:
     base = web_server.base_url
     for path in ("/login", "/patients", "/patients/1", "/sessions/1", "/sessions/1/report", "/devices"):
@@ -136,8 +153,7 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.get_by_role("button", name="Make patient link").click()
         link = page.get_by_label(re.compile("Send this to the patient")).input_value()
         assert re.search(r"/play/[\w-]+$", link)
-        page.get_by_role("button", name="Start").click()
-        page.get_by_role("button", name="Pause").wait_for(timeout=120_000)
+        _start(page)
 
         # The patient opens the link in another context and steers the virtual patient with the pointer.
         play = log.watch(patient.new_page(), "patient")
@@ -218,7 +234,8 @@ def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server
         play = log.watch(ctx.new_page(), "patient")
         play.goto(f"{web_server.base_url}/play/{token}")
         play.get_by_role("heading", name="Get ready").wait_for(timeout=20_000)
-        assert api.post(f"/api/v1/sessions/{sid}/start").status_code == 200
+        wait_for(lambda: api.post(f"/api/v1/sessions/{sid}/start", timeout=60).status_code == 200, timeout_s=240,
+                 interval_s=1.0, what="the laptop session to start")
         play.wait_for_function("() => document.getElementById('game').dataset.x !== undefined", timeout=30_000)
         game = play.locator("#game")
         box = game.bounding_box()

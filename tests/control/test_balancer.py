@@ -110,3 +110,30 @@ def test_bad_config_and_targets_raise() -> None:
         BalancerConfig(threshold=0.0)
     with pytest.raises(ValueError, match="targets"):
         needed_fatigue({"i": 0.1}, {"s": 0.2})
+
+
+def test_scaled_force_grid_is_the_thesis_literal_grid() -> None:
+    # Thesis II-A: the grid is the force scaled by the capacity only, independent of current fatigue.
+    from cuffguard.control.balancer import ThesisBalancer, scaled_force_grids
+    from cuffguard.control.fatigue_grid import GridAxes, build_static_grid
+    from cuffguard.fatigue.peternel import PeternelParams
+
+    def forces(poses: np.ndarray) -> np.ndarray:
+        pe, se, ar = poses.T
+        return np.stack([200 + 300 * se + 10 * pe, 50 + 100 * ar + 40 * se, 30 + 200 * se - 20 * pe], axis=1)
+
+    axes = GridAxes(np.linspace(-1, 1, 5), np.linspace(0, 2, 4), np.linspace(-1, 1.5, 3))
+    groups = {"infraspinatus": ("I1", "I2"), "supraspinatus": ("S1",)}
+    grid = build_static_grid(axes, forces, ("I1", "I2", "S1"), groups)
+    params = PeternelParams.from_max_force([1000.0, 900.0, 550.0])
+    g = scaled_force_grids(grid, params)
+    for group, idx in grid.members.items():
+        cap = np.asarray(params.capacity_ns, dtype=float)[idx]
+        want = (params.slowdown * grid.bundle_major[idx] / cap[:, None, None, None]).max(axis=0)
+        np.testing.assert_allclose(g[group], want)
+    targets = dict.fromkeys(grid.group_names, 0.3)
+    b = ThesisBalancer(grid, params, targets, BalancerConfig(grid="scaled_forces"))
+    fresh, tired = b.update(np.zeros(len(grid.names))), b.update(np.full(len(grid.names), 0.1))
+    assert np.array_equal(fresh.allowed, tired.allowed)  # same need ratio, same board: no fatigue rescaling
+    with pytest.raises(ValueError):
+        BalancerConfig(grid="forces")

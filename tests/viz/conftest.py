@@ -16,8 +16,10 @@ from tests.conftest import CUFFGUARD, free_port
 from tests.helpers import create_user, login, stop_process, wait_for
 
 OWNER, OTHER = "viz-owner@clinic.test", "viz-other@clinic.test"
-SESSION_BODY = {"device_id": None, "mode": "laptop", "targets": {"infraspinatus": 0.3, "supraspinatus": 0.3},
-                "version": "controller", "balancer": "predictive", "margin": 0.05, "max_duration_s": 600}
+#: High targets and margin: the session keeps running while the tests watch it (a still laptop pose
+#: fatigues supraspinatus by about 0.3 per minute).
+SESSION_BODY = {"device_id": None, "mode": "laptop", "targets": {"infraspinatus": 0.9, "supraspinatus": 0.9},
+                "version": "controller", "balancer": "predictive", "margin": 0.5, "max_duration_s": 900}
 
 
 @dataclass
@@ -37,8 +39,9 @@ class VizServer:
 
     def running_session(self) -> tuple[int, str]:
         """A started laptop session and its patient join token (waits for the models to load)."""
-        if self.running:
-            return next(iter(self.running.items()))
+        for sid, token in self.running.items():
+            if self.owner.get(f"/api/v1/sessions/{sid}").json()["state"] == "running":
+                return sid, token
         sid = self.create_session()
 
         def started() -> bool:
@@ -55,7 +58,7 @@ class VizServer:
         return sid, token
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="package")
 def viz_server(tmp_path_factory) -> Iterator[VizServer]:
     port, zport = free_port(), free_port()
     db = tmp_path_factory.mktemp("viz") / "cg.db"

@@ -13,7 +13,8 @@ import pytest
 from websockets.sync.client import connect
 
 from tests.browser.conftest import chromium_path
-from tests.helpers import wait_for
+from tests.helpers import TEST_PASSWORD, wait_for
+from tests.viz.conftest import OWNER
 
 #: Software WebGL in headless Debian chromium (ECOSYSTEM-NOTES): without these the canvas stays blank.
 GL_ARGS = ["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
@@ -41,10 +42,12 @@ def _pixels(png: bytes) -> np.ndarray:
 
 def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
     sid, token = viz_server.running_session()
-    browser.add_cookies([{"name": "cg_session", "value": viz_server.owner.cookies["cg_session"],
-                          "url": viz_server.base_url}])
     page = browser.new_page()
-    page.goto(f"{viz_server.base_url}/sessions/{sid}")
+    page.goto(f"{viz_server.base_url}/login?next=/sessions/{sid}")  # signed in through the dashboard
+    page.get_by_label("Email").fill(OWNER)
+    page.get_by_label("Password").fill(TEST_PASSWORD)
+    page.get_by_role("button", name="Sign in").click()
+    page.wait_for_url(f"**/sessions/{sid}", timeout=30_000)
     iframe = page.locator("iframe[src*='/viz/']")
     try:
         iframe.wait_for(state="attached", timeout=30_000)
@@ -59,7 +62,11 @@ def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
         px = _pixels(canvas.screenshot())
         return px if px.std() > 8.0 and px.max() - px.min() > 60 else None  # not a blank / flat canvas
 
-    before = wait_for(rendered, timeout_s=60, interval_s=0.5, what="a non-blank WebGL canvas")
+    try:
+        before = wait_for(rendered, timeout_s=60, interval_s=0.5, what="a non-blank WebGL canvas")
+    except AssertionError:
+        page.screenshot(path="/tmp/viz_live.png", full_page=True)
+        raise
     with connect(f"ws://127.0.0.1:{viz_server.port}/api/v1/play/{token}") as play:
         for k in range(25):  # drag the laptop pointer far across the board: the arm swings up and across
             play.send(json.dumps({"type": "pointer", "xy": [-0.2 + 0.06 * k, 0.3 + 0.05 * k]}))

@@ -54,15 +54,16 @@ def run(args: argparse.Namespace) -> dict:
     t = np.arange(len(q)) * dt
     wrench = np.stack([5 * np.sin(t), -10 + 3 * np.cos(0.5 * t), 2 * np.sin(0.7 * t), 0 * t, 0 * t, 0 * t], axis=1)
     v = np.zeros(solver.n)
-    times, iters, failed, reserve_max = [], [], 0, 0.0
+    times, cpu, iters, failed, reserve_max = [], [], [], 0, 0.0
     for k in range(len(q)):
-        t0 = time.perf_counter()
+        c0, t0 = time.thread_time_ns(), time.perf_counter()
         r = solver.solve(q[k], qd[k], qdd[k], wrench[k], dt_s=dt)
         if r.ok:
             v = step(v, r.forces_n, dt, params)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.thread_time_ns()
         if k >= warm:
             times.append(t1 - t0)
+            cpu.append((c1 - c0) * 1e-3)
             iters.append(r.iterations)
             failed += not r.ok
             if r.ok:
@@ -71,6 +72,9 @@ def run(args: argparse.Namespace) -> dict:
     out = {
         "step_us_median": round(float(np.median(us)), 1),
         "step_us_p99": round(float(np.percentile(us, 99)), 1),
+        # This thread's CPU time per step: what the step costs when it has a core (robust to other jobs).
+        "step_cpu_us_median": round(float(np.median(cpu)), 1),
+        "step_cpu_us_p99": round(float(np.percentile(cpu, 99)), 1),
         "steps": args.steps,
         "osqp_iterations_median": float(np.median(iters)),
         "osqp_iterations_p99": float(np.percentile(iters, 99)),
@@ -78,7 +82,9 @@ def run(args: argparse.Namespace) -> dict:
         "failed_steps": failed,
         "max_reserve_nm": round(reserve_max, 4),
         "stability": solver.options.stability,
+        "cone": solver.options.cone,
         "cone_faces": solver.options.cone_faces,
+        "passive": solver.options.passive,
     }
     model = reference_model_path()
     if args.opensim_poses > 0 and model is not None:

@@ -42,7 +42,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cases", default=DEFAULT_CASES, help="comma-separated INFRA:SUPRA targets")
     p.add_argument("--runs", type=int, default=20, help="games per case and version")
     p.add_argument("--version", choices=("controller", "baseline", "both"), default="controller")
-    p.add_argument("--balancer", choices=("thesis", "predictive"), default="predictive")
+    p.add_argument("--balancer", choices=("thesis", "thesis-scaled", "predictive"), default="predictive",
+                   help="thesis: Eq. 2-3 on fatigue-rate grids; thesis-scaled: the thesis's literal grid "
+                   "(scaled forces F/C, unscaled by current fatigue); predictive: ours (default)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--resolution-deg", type=float, default=5.0, help="balancer grid step")
@@ -111,7 +113,11 @@ def _one(task: tuple) -> dict:
     game = GameConfig(version=version, max_duration_s=max_duration)
     if not safety_stop:
         game = GameConfig(version=version, max_duration_s=max_duration, safety_margin=math.inf)
-    cfg = CampaignConfig(version=version, balancer=balancer, game=game)
+    from cuffguard.control.balancer import BalancerConfig
+
+    literal = balancer == "thesis-scaled"
+    cfg = CampaignConfig(version=version, balancer="thesis" if literal else balancer, game=game,
+                         thesis_config=BalancerConfig(grid="scaled_forces") if literal else BalancerConfig())
     r = run_campaign(seed, {"infraspinatus": case[0], "supraspinatus": case[1]}, _WORKER["grid"],
                      _WORKER["params"], forces, cfg)
     return {"case": case, "version": version, "overshoot": r.overshoot, "duration_s": r.duration_s,

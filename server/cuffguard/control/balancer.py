@@ -16,6 +16,13 @@ group n over the valid poses at this update. Edges the thesis leaves open:
 * no pose within ``thr``: multiply ``thr`` by ``widen_factor`` up to ``max_widen`` times and report
   the count; if still empty, allow the best 2 % of poses by ratio error (mode ``"ratio_fallback"``);
 * both at target: ``game_over`` with an empty board (mode ``"over"``).
+
+``BalancerConfig(grid="scaled_forces")`` is the thesis's grid literally (§II-A, Fig. 3–4: "a fatigue
+grid unscaled by the current fatigue and independent of time … the exerted force … only scaled by
+the capacity"): G_g = max over the group's bundles of k·F_i/C_i [1/s] (k the slowdown), fixed for
+the whole game; Eq. 3 and the rest unchanged. (The thesis also refreshed the grid from the live
+solver during play; here the static grid stands for it.) The default ``"rates"`` uses the grid
+rescaled by the current fatigue instead.
 """
 
 from __future__ import annotations
@@ -40,8 +47,12 @@ class BalancerConfig:
     widen_factor: float = 1.5
     max_widen: int = 8
     largest_region: bool = True
+    #: "rates": fatigue rates at the current fatigue; "scaled_forces": the thesis's literal grid.
+    grid: str = "rates"
 
     def __post_init__(self) -> None:
+        if self.grid not in ("rates", "scaled_forces"):
+            raise ValueError(f"BalancerConfig.grid must be 'rates' or 'scaled_forces', got {self.grid!r}")
         if not self.threshold > 0 or self.rest_tolerance < 0 or not self.widen_factor > 1 or self.max_widen < 0:
             raise ValueError(f"invalid BalancerConfig {self}")
 
@@ -147,6 +158,14 @@ def thesis_balance(
                   widened=config.max_widen, game_over=False, **common)
 
 
+def scaled_force_grids(grid: StaticForceGrid, params: PeternelParams) -> dict[str, NDArray[np.float64]]:
+    """The thesis's "scaled forces" per group: max over its bundles of k·F/C [1/s] (module docstring)."""
+    n = len(grid.names)
+    cap = np.broadcast_to(np.asarray(params.capacity_ns, dtype=float), (n,)).reshape(n, 1, 1, 1)
+    scaled = params.slowdown * np.maximum(grid.bundle_major, 0.0) / cap
+    return {g: scaled[idx].max(axis=0) for g, idx in grid.members.items()}
+
+
 class ThesisBalancer:
     """The plain thesis balancer over a static force grid (holds only its configuration)."""
 
@@ -157,8 +176,9 @@ class ThesisBalancer:
         self.grid, self.params, self.config = grid, params, config
         self.targets = check_targets(targets, grid.group_names)
         self.model = RateModel(grid, params)
+        self._scaled = scaled_force_grids(grid, params) if config.grid == "scaled_forces" else None
 
     def update(self, v_bundles: ArrayLike, pose: ArrayLike | None = None, t_s: float | None = None) -> BalancerOutput:
         """One update from the current per-bundle fatigue (``pose``/``t_s`` unused: no feedback state)."""
-        rates = self.model.rates(v_bundles)
+        rates = self._scaled if self._scaled is not None else self.model.rates(v_bundles)
         return thesis_balance(rates, group_levels(self.grid, v_bundles), self.targets, self.grid.valid, self.config)

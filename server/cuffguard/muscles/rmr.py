@@ -106,6 +106,9 @@ class RMROptions:
     #: Real-time cap on osqp's run time per attempt [s] (None: only max_iter limits it); a frame
     #: that hits it is reported (status "run time limit reached"), not returned.
     time_limit_s: float | None = None
+    #: osqp's ADMM step-size adaptation every this many iterations (0: osqp's default, which adapts
+    #: after a fraction of the setup *time* and so depends on the machine's load).
+    adaptive_rho_interval: int = 0
 
     def __post_init__(self) -> None:
         if self.cone not in ("mid", "inscribed"):
@@ -184,6 +187,8 @@ class RMRSolver:
         data = np.where(self._data == 0.0, 1e-12, self._data)  # explicit entries keep the pattern
         a_mat = sp.csc_matrix((data, indices, indptr), shape=(self._rows, n + 3))
         limit = {} if options.time_limit_s is None else {"time_limit": options.time_limit_s}
+        if options.adaptive_rho_interval:
+            limit["adaptive_rho_interval"] = int(options.adaptive_rho_interval)
         self._solver = osqp.OSQP()
         self._solver.setup(p, np.zeros(n + 3), a_mat, self._l, self._u, verbose=False, warm_starting=True,
                            eps_abs=options.eps_abs, eps_rel=options.eps_rel, max_iter=options.max_iter,
