@@ -4,7 +4,9 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.cuffguard-installed
-WEB_SRC := $(wildcard web/src/*.ts) $(wildcard web/static/*) web/build.mjs web/tsconfig.json
+# Everything the web build reads (sources, static files, the generator and the schemas it checks against).
+WEB_SRC := $(shell find web/src web/static web/scripts -type f) $(wildcard shared/schemas/*.json) shared/keys.json \
+           web/build.mjs web/tsconfig.json
 
 .PHONY: run test setup lint chromium clean
 

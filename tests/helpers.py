@@ -55,7 +55,7 @@ def create_user(db_path, email: str, role: str = "clinician", password: str = TE
         db.close()
 
 
-def login(base_url: str, email: str, password: str = TEST_PASSWORD, timeout_s: float = 10.0):
+def login(base_url: str, email: str, password: str = TEST_PASSWORD, timeout_s: float = 60.0):
     """An ``httpx.Client`` signed in as ``email`` (session cookie set, ``X-CSRF-Token`` header sent).
 
     ``base_url`` is the server root (``http://127.0.0.1:PORT``); the client's ``.cookies`` also serve

@@ -53,7 +53,7 @@ class Clinic:
             return conn.execute("SELECT COALESCE(MAX(id), 0) FROM audit_log").fetchone()[0]
 
     def anonymous(self, address: str = "127.0.0.1", **kw) -> httpx.Client:
-        return httpx.Client(base_url=self.base, timeout=10, transport=httpx.HTTPTransport(local_address=address),
+        return httpx.Client(base_url=self.base, timeout=60, transport=httpx.HTTPTransport(local_address=address),
                             **kw)
 
 

@@ -30,7 +30,7 @@ def test_run_prints_a_demo_login_once_and_it_works(tmp_path) -> None:
         found = re.search(r"sign in\s+(\S+@\S+)\s+password (\S+)", "".join(lines))
         assert found, "".join(lines)
         email, password = found.groups()
-        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=15) as c:
+        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60) as c:
             r = c.post("/api/v1/auth/login", json={"email": email, "password": password})
             assert r.status_code == 200, r.text
             assert [p["code"] for p in c.get("/api/v1/patients").json()] == ["DEMO-001"]

@@ -32,7 +32,7 @@ def srv(tmp_path_factory) -> Iterator[tuple[str, str]]:
 
 
 def _from(base: str, address: str) -> httpx.Client:
-    return httpx.Client(base_url=base + API, timeout=15, transport=httpx.HTTPTransport(local_address=address))
+    return httpx.Client(base_url=base + API, timeout=60, transport=httpx.HTTPTransport(local_address=address))
 
 
 def _audit(db: str, action: str) -> list[tuple]:

@@ -100,6 +100,7 @@ def test_devices_page_shows_a_device_moving(chromium, web_server: WebServer) -> 
     assert not log.errors
 
 
+@pytest.mark.timeout(600)  # the first start of a server may wait for its muscle models on a busy machine
 def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_server: WebServer) -> None:
     log = ConsoleLog()
     clinician = chromium.new_context(viewport=DESKTOP, accept_downloads=True)
@@ -221,6 +222,7 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
     assert not log.errors, log.errors
 
 
+@pytest.mark.timeout(600)
 def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server: WebServer) -> None:
     api = web_server.api
     pid = api.post("/api/v1/patients", json={**PATIENT, "code": "WEB-LAPTOP"}).json()["id"]

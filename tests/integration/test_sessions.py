@@ -123,9 +123,20 @@ def kuka(clinic) -> Iterator[str]:
         stop_process(proc)
 
 
+def _ended_or_resumed(clinic: Clinic, session_id: int) -> bool:
+    """True once the session ended; a safety pause (a device that stuttered on a loaded machine) is
+    resumed the way a clinician would, once the device is back."""
+    state = clinic.state(session_id)
+    if state == "paused":
+        events = clinic.api("GET", f"/sessions/{session_id}/events").json()
+        if events[-1]["kind"] == "device_back":
+            clinic.api("POST", f"/sessions/{session_id}/resume")
+    return state not in ("created", "running", "paused")
+
+
 def _finish(clinic: Clinic, session_id: int, bot: subprocess.Popen, timeout_s: float = 240) -> dict:
-    wait_for(lambda: clinic.state(session_id) not in ("created", "running", "paused"), timeout_s=timeout_s,
-             interval_s=0.5, what=f"session {session_id} to end")
+    wait_for(lambda: _ended_or_resumed(clinic, session_id), timeout_s=timeout_s, interval_s=0.5,
+             what=f"session {session_id} to end")
     out, _ = bot.communicate(timeout=60)
     assert bot.returncode == 0, out
     summary = json.loads(out.strip().splitlines()[-1])

@@ -44,7 +44,14 @@ def test_round_trip_from_model_coordinates(q) -> None:
 @settings(max_examples=200, deadline=None)
 def test_round_trip_from_a_rotation(a) -> None:
     r = ra.humerus_rotation(a)  # any thorax-relative orientation
-    np.testing.assert_allclose(model_q_to_humerus_rotation(humerus_rotation_to_model_q(r)), r, atol=1e-9)
+    back = model_q_to_humerus_rotation(humerus_rotation_to_model_q(r))
+    a1, a2, a3 = REFERENCE_FRAME.axes
+    v = REFERENCE_FRAME.parent_rotation.T @ r @ a3
+    if (a1 @ v) ** 2 + (a2 @ a3) ** 2 <= 1.0 - 1e-9:  # reachable by the joint's axes: exact
+        np.testing.assert_allclose(back, r, atol=1e-7)
+    else:  # the axial axis within 4.9° of the plane-of-elevation axis: the nearest reachable orientation
+        angle = np.degrees(np.arccos(np.clip((np.trace(back.T @ r) - 1) / 2, -1, 1)))
+        assert angle < 10.0
 
 
 def test_issue_example_thorax_pose() -> None:

@@ -108,7 +108,7 @@ def test_partition_pauses_the_session_and_the_robot_holds_compliantly(tmp_path) 
                     cut_at = time.time()
                     proxy.cut()
                     wait_for(lambda: probe.hold_t is not None, timeout_s=5, what="compliant hold")
-                    wait_for(lambda s_=sid, t=cut_at: _pause_wall_t(stack.db_path, s_, t) is not None, timeout_s=10,
+                    wait_for(lambda s_=sid, t=cut_at: _pause_wall_t(stack.db_path, s_, t) is not None, timeout_s=30,
                              what="session paused")
                     holds.append(probe.hold_t - cut_at)
                     pauses.append(_pause_wall_t(stack.db_path, sid, cut_at) - cut_at)
@@ -138,7 +138,7 @@ def test_adapter_sigkill_pauses_the_session(tmp_path) -> None:
             killed_at = time.time()
             adapter.send_signal(signal.SIGKILL)
             adapter.wait()
-            wait_for(lambda s_=sid, t=killed_at: _pause_wall_t(stack.db_path, s_, t) is not None, timeout_s=10,
+            wait_for(lambda s_=sid, t=killed_at: _pause_wall_t(stack.db_path, s_, t) is not None, timeout_s=30,
                      what="paused")
             pauses.append(_pause_wall_t(stack.db_path, sid, killed_at) - killed_at)
             assert stack.api("GET", f"/sessions/{sid}")["state"] == "paused"

@@ -67,6 +67,9 @@ def _orientations(batches: list[list[dict]], name: str) -> list[tuple]:
             if m.get("type") == "SetOrientationMessage" and m.get("name") == name]
 
 
+SCENE = {"/cg/thorax", "/cg/h/humerus", "/cg/h/forearm", "/cg/h/hand", "/cg/grid", "/cg/trail"}
+
+
 def test_owner_gets_a_scene_that_follows_the_pose(viz_server):
     sid, token = viz_server.running_session()
     play_url = f"ws://127.0.0.1:{viz_server.port}/api/v1/play/{token}"
@@ -76,26 +79,27 @@ def test_owner_gets_a_scene_that_follows_the_pose(viz_server):
                                       additional_headers=ws_headers(viz_server.owner)) as ws:
             assert ws.subprotocol == subprotocol()
             await ws.send(camera_message())
-            before = await _collect(ws, 3.0)
+            before = await _collect(ws, lambda b: _scene_names(b) >= SCENE, 30.0)
             async with websockets.connect(play_url) as play:
                 for k in range(20):  # drag the laptop pointer across the board
                     await play.send(json.dumps({"type": "pointer", "xy": [0.2 + 0.05 * k, 0.5 + 0.04 * k]}))
                     await asyncio.sleep(0.1)
-                after = await _collect(ws, 2.0)
+                after = await _collect(ws, lambda b: len(set(_orientations(b, "/cg/h"))) >= 3, 30.0)
         return before, after
 
     before, after = asyncio.run(main())
     names = _scene_names(before)
-    assert {"/cg/thorax", "/cg/h/humerus", "/cg/h/forearm", "/cg/h/hand", "/cg/grid", "/cg/trail"} <= names
+    assert names >= SCENE
     assert "/cg/robot" not in names  # a laptop session has no robot
     turns = _orientations(after, "/cg/h")
     assert len(set(turns)) >= 3, f"the arm frame did not follow the pointer: {turns[:5]}"
 
 
-async def _collect(ws, seconds: float) -> list[list[dict]]:
+async def _collect(ws, done, timeout_s: float) -> list[list[dict]]:
+    """Decoded batches until ``done(batches)`` or the deadline."""
     out: list[list[dict]] = []
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and not done(out):
         with contextlib.suppress(TimeoutError):
             out.append(decode_batch(await asyncio.wait_for(ws.recv(), timeout=0.3)))
     return out

@@ -12,6 +12,7 @@ from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
 from cuffguard import __version__
+from cuffguard.api.errors import ERROR_RESPONSES
 from cuffguard.api.routes import audit, auth, devices, health, patients, play, users, viz
 from cuffguard.api.routes import sessions as sessions_routes
 from cuffguard.api.security import LoginRateLimiter
@@ -88,11 +89,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app = FastAPI(title="CuffGuard", version=__version__, lifespan=lifespan)
     app.include_router(health.router, prefix="/api/v1")
-    app.include_router(devices.router, prefix="/api/v1")
+    app.include_router(devices.router, prefix="/api/v1", responses=ERROR_RESPONSES)
     for router in (auth.router, users.router, patients.router, audit.router):  # accounts (issue 9)
-        app.include_router(router, prefix="/api/v1")
+        app.include_router(router, prefix="/api/v1", responses=ERROR_RESPONSES)
     for router in (sessions_routes.router, play.router):  # live sessions (issue 10)
-        app.include_router(router, prefix="/api/v1")
+        app.include_router(router, prefix="/api/v1", responses=ERROR_RESPONSES)
     app.state.login_limiter = LoginRateLimiter()  # in memory, per process
     app.include_router(viz.router)  # /viz/<session_id>/ (issue 14), before the web mount
     if (settings.web_dir / "index.html").is_file():

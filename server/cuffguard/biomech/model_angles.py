@@ -21,8 +21,8 @@ v = R_TSᵀ·R_TH·a₃ = R_y(pe)·R(a₂, se)·a₃. The intermediate vector z 
 keeps a₁·z = a₁·v and a₂·z = a₂·a₃, and |z| = 1, so z = α a₁ + β a₂ ± γ (a₁ × a₂) (a₁ ⟂ a₂);
 pe and se are the rotations taking z to v about a₁ and a₃ to z about a₂, and ar the remaining
 rotation about a₃. Of the two branches the one with shoulder_elv ≥ 0 is returned (the other
-reaches the same orientation with negative elevation). Where a₃ ∥ a₁ (γ undefined) the arm hangs
-along the plane-of-elevation axis: pe is set to 0 and the twist goes to ar.
+reaches the same orientation with negative elevation). Where z ∥ a₁ the arm lies along the
+plane-of-elevation axis: pe is set to 0 and the twist goes to ar.
 """
 
 from __future__ import annotations
@@ -109,12 +109,10 @@ def model_q_to_humerus_rotation(q: ArrayLike, frame: ModelFrame = REFERENCE_FRAM
             @ _axis_rotation(a3, float(v[2])))
 
 
-def _branch(r_p: Array, a1: Array, a2: Array, a3: Array, sign: float) -> Array | None:
+def _branch(r_p: Array, a1: Array, a2: Array, a3: Array, sign: float) -> Array:
     v = r_p @ a3
     alpha, beta = float(a1 @ v), float(a2 @ a3)
-    g2 = 1.0 - alpha * alpha - beta * beta
-    if g2 < -1e-9:
-        return None
+    g2 = 1.0 - alpha * alpha - beta * beta  # < 0: unreachable exactly; γ = 0 is the nearest reachable
     z = alpha * a1 + beta * a2 + sign * math.sqrt(max(g2, 0.0)) * np.cross(a1, a2)
     se = _angle_about(a2, a3, z)
     pe = _angle_about(a1, z, v) if np.linalg.norm(z - (z @ a1) * a1) > 1e-9 else 0.0
@@ -129,14 +127,13 @@ def humerus_rotation_to_model_q(r_thorax_humerus: ArrayLike, frame: ModelFrame =
     """Model coordinates (plane_elv, shoulder_elv, axial_rot) [rad] of a thorax-relative humerus orientation.
 
     Exact inverse of :func:`model_q_to_humerus_rotation` on its branch shoulder_elv ∈ [0, π]
-    (module docstring); ValueError for a matrix that is not a rotation, or for an orientation that
-    the joint cannot reach (its axial axis would have to leave the cone the first two axes allow).
+    (module docstring); ValueError for a matrix that is not a rotation. Since a₂·a₃ ≠ 0, the joint
+    cannot point its axial axis within asin(|a₂·a₃|) (4.9° for the reference model) of the
+    plane-of-elevation axis a₁; such orientations map to the nearest reachable one (γ = 0).
     """
     r_p = frame.parent_rotation.T @ _rotation(r_thorax_humerus)
     a1, a2, a3 = frame.axes
-    candidates = [c for c in (_branch(r_p, a1, a2, a3, s) for s in (1.0, -1.0)) if c is not None]
-    if not candidates:
-        raise ValueError("orientation not reachable by the joint's three axes")
+    candidates = [_branch(r_p, a1, a2, a3, s) for s in (1.0, -1.0)]
     candidates.sort(key=lambda c: (c[1] < 0.0, abs(c[0])))
     return candidates[0]
 

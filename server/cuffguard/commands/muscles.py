@@ -43,6 +43,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--seed", type=int, default=2026, help="pose seed (default 2026)")
     c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
     c.add_argument("--json", action="store_true", help="print the full report as JSON")
+    c.add_argument("--no-cache", action="store_true", help="always re-run the peer (default: reuse its results "
+                   "for the same poses from the cache directory, $CUFFGUARD_CACHE_DIR or var/cache)")
     c.set_defaults(func=_compare_peer)
 
     for name, helptext, func in (("moment-arms", "lengths and moment arms at a pose", _moment_arms),
@@ -119,7 +121,9 @@ def _compare_peer(args: argparse.Namespace) -> int:
     if args.poses < 2:
         raise UsageError("--poses must be at least 2")
     opts = {} if args.cone_faces is None else {"cone_faces": args.cone_faces}
-    rep = compare_with_peer(args.poses, args.seed, **opts)
+    from cuffguard.session.grid_cache import cache_dir
+
+    rep = compare_with_peer(args.poses, args.seed, None if args.no_cache else cache_dir(), **opts)
     if args.json:
         print(json.dumps(rep, indent=2))
         return 0

@@ -10,6 +10,9 @@ rotator-cuff bundle, and the ratio of the peer's median solve time to ours.
 
 from __future__ import annotations
 
+import json
+import os
+import pathlib
 import time
 
 import numpy as np
@@ -64,12 +67,34 @@ def metrics(ours: np.ndarray, peer: np.ndarray, names: list[str]) -> dict:
     }
 
 
-def compare_with_peer(count: int = 40, seed: int = 2026, **options) -> dict:
-    """Run both solvers at ``count`` random poses; the report of :func:`metrics` plus timing."""
+def peer_results(poses: np.ndarray, cache: pathlib.Path | None = None) -> dict:
+    """The peer's results at ``poses``, from ``cache`` (a JSON file) when it holds exactly these poses."""
     from cuffguard.modeltools.peer import run_peer
 
-    poses = random_poses(count, seed)
+    if cache is not None and cache.is_file():
+        data = json.loads(cache.read_text())
+        if np.array_equal(np.asarray(data["poses"]), poses):
+            out = {k: np.asarray(v) for k, v in data.items() if k not in ("muscles", "poses")}
+            out["success"] = out["success"].astype(bool)
+            return {**out, "muscles": data["muscles"]}
     peer = run_peer(poses, reserve_weight=PEER_RESERVE_WEIGHT)
+    if cache is not None:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        plain = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in peer.items()}
+        cache.write_text(json.dumps({**plain, "poses": poses.tolist()}))
+    return peer
+
+
+def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.PathLike | None = None,
+                      **options) -> dict:
+    """Run both solvers at ``count`` random poses; the report of :func:`metrics` plus timing.
+
+    With ``cache_dir`` the peer's results are kept there (``peer-<seed>-<count>.json``) and reused,
+    so other settings of ours can be compared without re-running the peer (≈ 1 s per pose).
+    """
+    poses = random_poses(count, seed)
+    cache = pathlib.Path(cache_dir) / f"peer-{seed}-{count}.json" if cache_dir is not None else None
+    peer = peer_results(poses, cache)
     ours, secs, names = solve_ours(poses, **options)
     if list(peer["muscles"]) != names:
         raise RuntimeError("the peer's muscles differ from the table's")

@@ -13,8 +13,8 @@ R: moment arms [m]; g_i: force per unit activation [N] (rigid tendon, see
 inverse dynamics [N·m]; d_i: net pull direction of muscle i on the arm; F_0: force the joint would
 carry without muscles (:meth:`ShoulderArm.reaction_force`). The humeral head presses on the glenoid
 with F_GH = Σ d_i·F_i − F_0 [N, ground] — reported as ``reaction_force_n`` — and the stability
-constraint keeps F_GH in a pyramid approximating the circular glenoid cone (default: 16 faces
-straddling the circle by ±1 % in tan, :mod:`cuffguard.muscles.cone`).
+constraint keeps F_GH in a pyramid approximating the circular glenoid cone (default: 12 faces
+straddling the circle by ±1.7 % in tan, :mod:`cuffguard.muscles.cone`).
 
 Activation dynamics (first-order, time constants τ_act = 10 ms, τ_deact = 40 ms as in the
 reference model's Millard muscles): the exact response over dt to full excitation and to none,
@@ -73,11 +73,11 @@ class RMROptions:
 
     stability: bool = True
     #: Pyramid approximating the circular glenoid cone (the peer solver's c = (angle/max)² − 1 ≤ 0):
-    #: "mid": vertices just outside and faces just inside the circle, by ±(1 − cos(π/faces))/2 of
-    #: the half-angle (16 faces: ±0.5 %, unbiased on average); "inscribed": all inside the circle
+    #: "mid": vertices just outside and faces just inside the circle, by ±(1 − cos(π/f))/(1 + cos(π/f))
+    #: in tan (12 faces: ±1.7 %, unbiased on average); "inscribed": all inside the circle
     #: (conservative, biased by up to 1 − cos(π/faces); the previous default, 8 faces).
     cone: str = "mid"
-    cone_faces: int = 16
+    cone_faces: int = 12
     cone_half_angle_rad: float | None = None  # None: from the Glenoid_Edge marker
     reserve_weight: float = 10.0  # per (N·m)², as the peer solver's reserve actuators (weight 10)
     tau_act_s: float = 0.010
@@ -107,8 +107,9 @@ class RMROptions:
     #: that hits it is reported (status "run time limit reached"), not returned.
     time_limit_s: float | None = None
     #: osqp's ADMM step-size adaptation every this many iterations (0: osqp's default, which adapts
-    #: after a fraction of the setup *time* and so depends on the machine's load).
-    adaptive_rho_interval: int = 0
+    #: after a fraction of the setup *time*, so results and iteration counts depend on the machine's
+    #: load). 25: reproducible, and fewer iterations on the benchmark trajectory (docs/benchmarks.md).
+    adaptive_rho_interval: int = 25
 
     def __post_init__(self) -> None:
         if self.cone not in ("mid", "inscribed"):
