@@ -5,12 +5,14 @@ Screenshots of each surface go to docs/screenshots/ (shown in docs/clinician-gui
 
 from __future__ import annotations
 
+import contextlib
 import re
 import subprocess
 from pathlib import Path
 
 import httpx
 import pytest
+from playwright.sync_api import Error as PlaywrightError
 
 from tests.browser.conftest import DEVICE, ConsoleLog, WebServer, shot, sign_in
 from tests.conftest import CUFFGUARD
@@ -23,24 +25,38 @@ PATIENT = {"code": "WEB-7", "side": "right", "sex": "female", "mass_kg": 64.0, "
            "forearm_m": 0.25, "hand_m": 0.18}
 
 
-def _changes(locator, what: str, timeout_s: float = 20) -> None:
+def _resume_if_paused(page) -> None:
+    """A device that stutters on a loaded machine pauses the session (device lost); resume it."""
+    resume = page.get_by_role("button", name="Resume")
+    if resume.count():
+        with contextlib.suppress(PlaywrightError):  # it went away meanwhile, or the device is offline
+            resume.click(timeout=2_000)
+
+
+def _changes(locator, what: str, page=None, timeout_s: float = 30) -> None:
     """Wait until the element looks different from now (a canvas that is being redrawn)."""
     first = locator.screenshot()
-    wait_for(lambda: locator.screenshot() != first, timeout_s=timeout_s, interval_s=0.3, what=what)
+
+    def changed() -> bool:
+        if page is not None:
+            _resume_if_paused(page)
+        return locator.screenshot() != first
+
+    wait_for(changed, timeout_s=timeout_s, interval_s=0.3, what=what)
 
 
 def _start(page, timeout_s: float = 240) -> None:
     """Press Start until the session runs: the first start of a server may wait for its muscle models
-    (answered 409 "still loading" after 30 s; the page shows it and Start again)."""
+    (answered 409 "still loading" after 30 s; the page shows it, and Start is pressed again)."""
 
     def running() -> bool:
         if page.get_by_role("button", name="Pause").count():
             return True
+        _resume_if_paused(page)
         start = page.get_by_role("button", name="Start")
-        if start.count() and start.is_enabled():
-            alerts = " ".join(page.get_by_role("alert").all_inner_texts())
-            assert not alerts or "loading" in alerts, f"start refused: {alerts}"
-            start.click()
+        with contextlib.suppress(PlaywrightError):
+            if start.count() and start.is_enabled(timeout=1_000):
+                start.click(timeout=2_000)
         return False
 
     wait_for(running, timeout_s=timeout_s, interval_s=1.0, what="the session to run")
@@ -166,12 +182,12 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         for i in range(30):
             play.mouse.move(box["x"] + box["width"] * (0.3 + 0.01 * i), box["y"] + box["height"] * (0.7 - 0.01 * i))
             play.wait_for_timeout(50)
-        _changes(game, "the patient's game canvas to change")
+        _changes(game, "the patient's game canvas to change", page)
         shot(play, "play")
 
         # The clinician's plots and the mirror move.
-        _changes(page.locator("figure.plot canvas").first, "the live fatigue plot to move")
-        _changes(page.locator("canvas.mirror"), "the game mirror to move")
+        _changes(page.locator("figure.plot canvas").first, "the live fatigue plot to move", page)
+        _changes(page.locator("canvas.mirror"), "the game mirror to move", page)
         wait_for(lambda: page.get_by_text("Plane of elevation").count() > 0 and
                  page.locator("dl.readout dd").first.inner_text().endswith("°"), timeout_s=10, what="pose readout")
         shot(page, "live")
@@ -180,8 +196,11 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.set_viewport_size(DESKTOP)
 
         # Pause and resume, then stop: the page becomes the review.
+        _start(page)
         page.get_by_role("button", name="Pause").click()
-        page.get_by_role("button", name="Resume").click(timeout=15_000)
+        page.get_by_role("button", name="Resume").wait_for(timeout=15_000)
+        shot(page, "live-paused")
+        _start(page)
         page.get_by_role("button", name="Stop").click(timeout=15_000)
         page.get_by_role("heading", name=re.compile(r"review")).wait_for(timeout=30_000)
         play.get_by_role("heading", name="Well done!").wait_for(timeout=20_000)

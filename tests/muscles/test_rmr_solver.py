@@ -138,3 +138,24 @@ def test_muscles_not_reserves_carry_moderate_loads(solver) -> None:
         solver.reset()
         r = solver.solve(np.radians(pose), wrench_brace=[3, -8, 2, 0, 0, 0])
         assert r.ok and np.max(np.abs(r.reserves_nm)) < 0.02, (pose, r.reserves_nm)
+
+
+def test_circular_cone_mode_is_exact_and_between_the_pyramids(solver_factory) -> None:
+    # The circle contains the inscribed pyramid: its optimum can only cost less effort, and it keeps
+    # F_GH inside the circular cone itself (the peer solver's constraint), unlike the pyramids.
+    circ = solver_factory(cone="circular")
+    ins = solver_factory(cone="inscribed", cone_faces=8, objective_scale=1.0, eps_abs=1e-8, eps_rel=1e-8)
+    rng = np.random.default_rng(21)
+    for q in np.radians([-60, 10, -60]) + rng.random((8, 3)) * np.radians([120, 120, 120]):
+        rc, ri = circ.solve(q), ins.solve(q)
+        assert rc.ok and rc.status == "solved"
+        assert rc.cone_margin_rad >= -1e-6
+        geo = circ.geometry.evaluate(q)
+        np.testing.assert_allclose(geo.moment_arms_m.T @ rc.forces_n + rc.reserves_nm, rc.torques_nm, atol=1e-6)
+        w = circ.options.reserve_weight
+        if ri.ok:
+            cost_c = np.sum(rc.activations**2) + w * np.sum(rc.reserves_nm**2)
+            cost_i = np.sum(ri.activations**2) + w * np.sum(ri.reserves_nm**2)
+            assert cost_c <= cost_i * (1 + 1e-4) + 1e-6
+    rows = static_forces(circ, np.radians([[0, 30, 0], [40, 90, 20]]))
+    assert np.all(np.isfinite(rows))

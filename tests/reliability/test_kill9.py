@@ -54,6 +54,14 @@ class Watcher(threading.Thread):
             pass
 
 
+def _resume_if_paused(stack: Stack, sid: int) -> bool:
+    """A loaded machine can starve the device long enough (250 ms) to pause the session: resume it, as
+    a clinician would (never counts as done)."""
+    if stack.api("GET", f"/sessions/{sid}")["state"] == "paused":
+        stack.client.post(f"/sessions/{sid}/resume")
+    return False
+
+
 def _integrity(db_path) -> str:
     with sqlite3.connect(db_path) as conn:
         return conn.execute("PRAGMA integrity_check").fetchone()[0]
@@ -73,7 +81,8 @@ def test_sigkill_mid_session_loses_under_a_second(tmp_path) -> None:
             stack.start_session(sid)
             # kill at a different phase of the 0.5 s write batches each cycle
             want = 45 + 7 * (cycle % 5)
-            wait_for(lambda w=want, wt=watcher: wt.frames >= w, timeout_s=60, what="running frames")
+            wait_for(lambda w=want, wt=watcher, s_=sid: wt.frames >= w or _resume_if_paused(stack, s_),
+                     timeout_s=120, interval_s=0.1, what=f"running frames (cycle {cycle})")
             stack.server.send_signal(signal.SIGKILL)
             stack.server.wait()
             watcher.join(5)

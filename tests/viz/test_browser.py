@@ -58,12 +58,12 @@ def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
     canvas = page.frame_locator("iframe[src*='/viz/']").locator("canvas").first
     canvas.wait_for(timeout=60_000)
 
-    def rendered() -> np.ndarray | None:
+    def rendered() -> list[np.ndarray] | None:
         px = _pixels(canvas.screenshot())
-        return px if px.std() > 8.0 and px.max() - px.min() > 60 else None  # not a blank / flat canvas
+        return [px] if px.std() > 8.0 and px.max() - px.min() > 60 else None  # not a blank / flat canvas
 
     try:
-        before = wait_for(rendered, timeout_s=60, interval_s=0.5, what="a non-blank WebGL canvas")
+        before = wait_for(rendered, timeout_s=60, interval_s=0.5, what="a non-blank WebGL canvas")[0]
     except AssertionError:
         page.screenshot(path="/tmp/viz_live.png", full_page=True)
         raise
@@ -76,5 +76,11 @@ def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
             diff = float(np.abs(_pixels(canvas.screenshot()) - before).mean())
             return diff if diff > 0.5 else None
 
-        wait_for(moved, timeout_s=30, interval_s=0.5, what="the canvas to change as the arm moves")
+        try:
+            wait_for(moved, timeout_s=30, interval_s=0.5, what="the canvas to change as the arm moves")
+        finally:
+            from PIL import Image
+
+            Image.fromarray(before.astype(np.uint8)).save("/tmp/viz_before.png")
+            canvas.screenshot(path="/tmp/viz_after.png")
     page.close()

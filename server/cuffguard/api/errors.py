@@ -1,10 +1,11 @@
 """The error responses every ``/api/v1`` route may give, declared once for the OpenAPI document.
 
-FastAPI documents only a route's success and its request-validation 422; the API also answers 401
-(not signed in), 403 (CSRF token or role), 404 (not found, or not yours: the same answer), 409 (state
-conflicts), 422 (validation, also raised by routes with a one-line ``detail``) and 429 (sign-in rate
-limit). Declaring them keeps the schema honest for clients and for schemathesis
-(``tests/reliability/test_openapi_fuzz.py``), which fails on undocumented status codes.
+FastAPI documents only a route's success and its request-validation 422; the API also answers
+400 (a body that is not JSON), 401 (not signed in), 403 (CSRF token or role), 404 (not found, or not
+yours: the same answer), 409 (state conflicts), 422 (validation, also raised by routes with a
+one-line ``detail``) and 429 (sign-in rate limit). Declaring them keeps the schema honest for
+clients and for schemathesis (``tests/reliability/test_openapi_fuzz.py``), which fails on
+undocumented status codes.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ class ErrorOut(BaseModel):
 
 
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
+    400: {"model": ErrorOut, "description": "the request body could not be parsed"},
     401: {"model": ErrorOut, "description": "not signed in, or the sign-in expired"},
     403: {"model": ErrorOut, "description": "missing or wrong X-CSRF-Token, or the role does not allow it"},
     404: {"model": ErrorOut, "description": "no such resource, or not one this user may open"},

@@ -60,6 +60,7 @@ from cuffguard.biomech.shoulder_dynamics import ShoulderArm
 from cuffguard.muscles.cone import stability_cone
 from cuffguard.muscles.force_length import TabulatedCurves, active_gain, passive_force
 from cuffguard.muscles.geometry import MuscleGeometry
+from cuffguard.muscles.rmr_circular import solve_circular
 
 Array = NDArray[np.float64]
 
@@ -75,7 +76,9 @@ class RMROptions:
     #: Pyramid approximating the circular glenoid cone (the peer solver's c = (angle/max)² − 1 ≤ 0):
     #: "mid": vertices just outside and faces just inside the circle, by ±(1 − cos(π/f))/(1 + cos(π/f))
     #: in tan (12 faces: ±1.7 %, unbiased on average); "inscribed": all inside the circle
-    #: (conservative, biased by up to 1 − cos(π/faces); the previous default, 8 faces).
+    #: (conservative, biased by up to 1 − cos(π/faces); the previous default, 8 faces); "circular":
+    #: the exact circular cone as a second-order cone with Clarabel (:mod:`cuffguard.muscles.rmr_circular`;
+    #: the peer-matching mode, ≈ 10× slower, no warm start; ``cone_faces`` unused).
     cone: str = "mid"
     cone_faces: int = 12
     cone_half_angle_rad: float | None = None  # None: from the Glenoid_Edge marker
@@ -108,12 +111,12 @@ class RMROptions:
     time_limit_s: float | None = None
     #: osqp's ADMM step-size adaptation every this many iterations (0: osqp's default, which adapts
     #: after a fraction of the setup *time*, so results and iteration counts depend on the machine's
-    #: load). 25: reproducible, and fewer iterations on the benchmark trajectory (docs/benchmarks.md).
-    adaptive_rho_interval: int = 25
+    #: load). 50: reproducible, and what the default amounted to on this problem (docs/benchmarks.md).
+    adaptive_rho_interval: int = 50
 
     def __post_init__(self) -> None:
-        if self.cone not in ("mid", "inscribed"):
-            raise ValueError(f"cone must be 'mid' or 'inscribed', got {self.cone!r}")
+        if self.cone not in ("mid", "inscribed", "circular"):
+            raise ValueError(f"cone must be 'mid', 'inscribed' or 'circular', got {self.cone!r}")
         if self.force_length not in ("model", "thelen"):
             raise ValueError(f"force_length must be 'model' or 'thelen', got {self.force_length!r}")
         if self.tau_act_s <= 0 or self.tau_deact_s <= 0:
@@ -157,11 +160,14 @@ class RMRSolver:
                        if options.force_length == "model" else None)
         gl = t.glenoid
         self.cone = stability_cone(t.joint.parent_origin_m, gl.center_m, gl.edge_m,
-                                   options.cone_faces, options.cone_half_angle_rad, placement=options.cone)
-        m = self.m = options.cone_faces if options.stability else 0
+                                   options.cone_faces, options.cone_half_angle_rad,
+                                   placement="inscribed" if options.cone == "circular" else options.cone)
+        self._exact = options.stability and options.cone == "circular"
+        m = self.m = options.cone_faces if options.stability and not self._exact else 0
         w = np.ones(n) if options.muscle_weights is None else np.asarray(options.muscle_weights, float)
         if w.shape != (n,) or np.any(w <= 0):
             raise ValueError(f"muscle_weights must be {n} positive numbers")
+        self._w = w
         self._p_diag = np.concatenate([2.0 * w, np.full(3, 2.0 * options.reserve_weight)])
         p = sp.diags(options.objective_scale * self._p_diag).tocsc()
         # Fixed pattern: muscle column j has rows 0-2 (torque), 3+j (bound), cone rows; reserve
@@ -250,6 +256,7 @@ class RMRSolver:
     def _fill(self, arms: Array, dirs: Array, gain: Array, fp: Array, tau: Array, f0: Array,
               lo: Array, hi: Array) -> None:
         n = self.n
+        self._last = (arms, dirs, gain, fp, tau, f0, lo, hi)
         self._mus[:, :3] = arms * gain[:, None]
         self._l[:3] = self._u[:3] = tau - arms.T @ fp
         self._l[3:3 + n], self._u[3:3 + n] = lo, hi
@@ -273,23 +280,43 @@ class RMRSolver:
             res = self._solver.solve(raise_error=False)
             ok = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
             iterations += int(res.info.iter)
+            if not ok and res.info.status_val == osqp.SolverStatus.OSQP_MAX_ITER_REACHED:
+                # Rare slow ADMM convergence (high elevation, saturated muscles): once more, 4× longer.
+                self._cold_start()
+                self._solver.update_settings(max_iter=4 * self.options.max_iter)
+                res = self._solver.solve(raise_error=False)
+                self._solver.update_settings(max_iter=self.options.max_iter)
+                ok = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
+                iterations += int(res.info.iter)
         return res, ok, iterations
+
+    def _solve_exact(self) -> tuple[Array | None, str]:
+        """The loaded frame with the circular cone (Clarabel): activations or None, status."""
+        arms, dirs, gain, fp, tau, f0, lo, hi = self._last
+        return solve_circular(arms, dirs, gain, fp, tau, f0, lo, hi, self._w, self.options.reserve_weight,
+                              self.cone.axis, self.cone.half_angle_rad)
 
     def _solve_raw(self) -> Array | None:
         """Activations of the loaded problem, or None if it was not solved."""
+        if self._exact:
+            return self._solve_exact()[0]
         res, ok, _ = self._attempt()
         return res.x[: self.n] if ok else None
 
     def _solve_loaded(self, geo, tau, f0, gain, fp, lo, hi, clamped, dt_s) -> RMRResult:
         n = self.n
-        res, ok, iterations = self._attempt()
-        status = str(res.info.status)
+        if self._exact:
+            x, status = self._solve_exact()
+            ok, iterations = x is not None, 0
+        else:
+            res, ok, iterations = self._attempt()
+            x, status = res.x[:n], str(res.info.status)
         if not ok:
             self._since_ok_s += dt_s or 0.0
             nan_n, nan3 = np.full(n, np.nan), np.full(3, np.nan)
             return RMRResult(nan_n, nan_n.copy(), nan3, nan3.copy(), float("nan"), status, False, tau,
                              clamped, iterations)
-        a = np.minimum(np.maximum(res.x[:n], lo), hi)
+        a = np.minimum(np.maximum(x, lo), hi)
         forces = gain * a + fp
         reaction = geo.directions.T @ forces - f0
         # The reserves close the torque balance exactly: they absorb osqp's primal residual (within

@@ -88,6 +88,8 @@ class VizServer:
                  self._host, self._server.get_port())
         self._server.on_client_connect(self._on_connect)
         self._server.on_client_disconnect(self._on_disconnect)
+        if isinstance(self._muscle_directions, LazyMuscleLines):
+            self._muscle_directions.load()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="cuffguard-viz", daemon=True)
         self._thread.start()
@@ -241,26 +243,31 @@ def camera_message() -> bytes:
 
 
 class LazyMuscleLines:
-    """The protected bundles' lines of action from the committed table, loaded on first use (on the
-    viz thread, once), so starting the server does not wait for it; None from then on if it fails."""
+    """The protected bundles' lines of action from the committed table, loaded in a background thread
+    (started by :meth:`load`), so neither the server start nor the update thread waits for it: until
+    it is ready (or if it fails) there are simply no lines."""
 
     def __init__(self) -> None:
         self._lines: Callable[[np.ndarray], Mapping[str, np.ndarray]] | None = None
-        self._failed = False
-        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+
+    def load(self) -> None:
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._load, name="cuffguard-viz-table", daemon=True)
+            self._thread.start()
+
+    def _load(self) -> None:
+        try:
+            from cuffguard.modeltools.table_io import load_table
+            from cuffguard.viz.scene_geometry import ProtectedLines
+
+            self._lines = ProtectedLines(load_table(None))
+        except Exception:
+            log.exception("viz: muscle table unavailable, no lines of action")
 
     def __call__(self, q: np.ndarray) -> Mapping[str, np.ndarray]:
-        with self._lock:
-            if self._lines is None and not self._failed:
-                try:
-                    from cuffguard.modeltools.table_io import load_table
-                    from cuffguard.viz.scene_geometry import ProtectedLines
-
-                    self._lines = ProtectedLines(load_table(None))
-                except Exception:
-                    log.exception("viz: muscle table unavailable, no lines of action")
-                    self._failed = True
-        return {} if self._lines is None else self._lines(q)
+        lines = self._lines
+        return {} if lines is None else lines(q)
 
 
 def decode_batch(raw: bytes) -> list[dict]:

@@ -42,10 +42,11 @@ function extent(b: BoardData | null): Extent {
   return { x0: pe[0]! - dx, x1: pe[pe.length - 1]! + dx, y0: se[0]! - dy, y1: se[se.length - 1]! + dy };
 }
 
-/** Purple for allowed cells: darker (#4b2587) to lighter (#b48cf2) with the intensity. */
+/** Purple for allowed cells: darker (#6a3cb4) to lighter (#c09cff) with the intensity, always
+ *  clearly apart from the near-black of bad cells. */
 function purple(intensity: number): [number, number, number] {
   const t = Math.min(1, Math.max(0, intensity));
-  return [75 + t * (180 - 75), 37 + t * (140 - 37), 135 + t * (242 - 135)];
+  return [106 + t * (192 - 106), 60 + t * (156 - 60), 180 + t * (255 - 180)];
 }
 
 export class BoardRenderer {

@@ -1,8 +1,11 @@
 // Formatting at the UI edge: radians → degrees, seconds → mm:ss, group names → labels.
 import { toDeg } from "./board";
 
-export const deg = (rad: number | null | undefined, digits = 0): string =>
-  rad === null || rad === undefined || !Number.isFinite(rad) ? "–" : `${toDeg(rad).toFixed(digits)}°`;
+export function deg(rad: number | null | undefined, digits = 0): string {
+  if (rad === null || rad === undefined || !Number.isFinite(rad)) return "–";
+  const text = toDeg(rad).toFixed(digits);
+  return `${Number(text) === 0 ? (0).toFixed(digits) : text}°`;  // no "-0°"
+}
 
 export function clock(s: number | null | undefined): string {
   if (s === null || s === undefined || !Number.isFinite(s)) return "–";

@@ -1,0 +1,45 @@
+"""A device's set-up turns its messages into shoulder angles; bad set-ups are refused."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cuffguard.biomech.robot_angles import angles_to_flange
+from cuffguard.bus import codec
+from cuffguard.bus.messages import RobotState, ShoulderAngles
+from cuffguard.session.device_setup import angles_of, arm_wrench_of, robot_setup, setup_json
+
+
+def _state(flange: np.ndarray) -> RobotState:
+    z7 = np.zeros(7)
+    return codec.new(RobotState, seq=0, q=z7, qd=z7, tau=z7, flange_pose=flange, wrench=np.zeros(6),
+                     mode="impedance", heartbeat_ok=True)
+
+
+def test_a_robot_state_gives_the_angles_of_its_own_set_up() -> None:
+    yaw = np.radians(20.0)  # the patient sits turned by 20° from facing the robot
+    rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
+    rot = rz @ np.array([[-1.0, 0, 0], [0, 0, 1], [0, 1, 0]])
+    setup = robot_setup({"shoulder_pos": [0.6, -0.5, 0.4], "shoulder_rot": rot.tolist()}, humerus_m=0.3)
+    assert setup.humerus_m == 0.3 and setup.shoulder_pos == (0.6, -0.5, 0.4)
+    theta = np.array([0.5, 1.1, -0.3])
+    msg = _state(angles_to_flange(theta, setup))
+    np.testing.assert_allclose(angles_of(msg, setup), theta, atol=1e-9)
+    # The lab default set-up reads the same flange pose as another pose: the set-up matters.
+    assert not np.allclose(angles_of(msg, robot_setup()), theta, atol=1e-3)
+    assert arm_wrench_of(msg, setup).shape == (6,)
+    assert robot_setup(setup_json(setup)) == setup
+
+
+def test_measured_angles_pass_through_and_others_give_none() -> None:
+    msg = codec.new(ShoulderAngles, seq=0, angles=np.array([0.1, 0.2, 0.3]))
+    np.testing.assert_allclose(angles_of(msg), [0.1, 0.2, 0.3])
+    assert arm_wrench_of(msg) is None
+
+
+@pytest.mark.parametrize("bad", [{"elbow": 1}, {"shoulder_rot": [[1, 0, 0], [0, 1, 0], [0, 0, 2]]},
+                                 {"humerus_m": -0.1}, {"shoulder_pos": [0, float("nan"), 0]}])
+def test_bad_set_ups_are_refused(bad: dict) -> None:
+    with pytest.raises(ValueError):
+        robot_setup(bad)
