@@ -55,4 +55,8 @@ class UsageError(Exception):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # `python -m cuffguard.cli`: run the imported module's main, so that the UsageError that commands
+    # import from cuffguard.cli is the class caught above (not a second copy in __main__).
+    from cuffguard.cli import main as _main
+
+    sys.exit(_main())

@@ -15,7 +15,7 @@ import sys
 import pytest
 import yaml
 
-from cuffguard.api.settings import ENV_VARS, Settings
+from cuffguard.api.settings import ENV_VARS
 from cuffguard.cli import build_parser
 from cuffguard.commands.server import settings_from_args
 from tests.conftest import REPO_ROOT, free_port

@@ -36,6 +36,8 @@ SCHEMAS = {p.name.removesuffix(".schema.json"): json.loads(p.read_text())
            for p in (REPO_ROOT / "shared" / "schemas").glob("ws_*.schema.json")}
 SMALL = {"infraspinatus": 0.02, "supraspinatus": 0.02}
 LARGE = {"infraspinatus": 0.6, "supraspinatus": 0.6}
+#: Below this robot state rate (nominal 200 Hz) the machine is too loaded for robot sessions.
+MIN_ROBOT_HZ = 50
 
 
 @dataclass
@@ -81,8 +83,12 @@ class Clinic:
 
     def bot(self, session_id: int, seed: int = 3) -> subprocess.Popen:
         token = self.api("POST", f"/sessions/{session_id}/join").json()["token"]
-        return subprocess.Popen([*CUFFGUARD, "patient-bot", "--server", self.base, "--token", token, "--seed",
-                                 str(seed)], stdout=subprocess.PIPE, text=True)
+        bot = subprocess.Popen([*CUFFGUARD, "patient-bot", "--server", self.base, "--token", token, "--seed",
+                                str(seed)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # A loaded machine may take seconds to start a Python process: start the session once it joined.
+        line = bot.stderr.readline()
+        assert "joined" in line, line
+        return bot
 
     def state(self, session_id: int) -> str:
         return self.api("GET", f"/sessions/{session_id}").json()["state"]
@@ -118,6 +124,11 @@ def kuka(clinic) -> Iterator[str]:
     try:
         wait_for(lambda: any(d["id"] == device and d["online"] and d["kind"] == "robot"
                              for d in clinic.api("GET", "/devices").json()), timeout_s=60, what="kuka-sim online")
+        time.sleep(2.5)  # the rate is measured over the last 2 s
+        rate = next(d["rate_hz"] for d in clinic.api("GET", "/devices").json() if d["id"] == device)
+        if rate < MIN_ROBOT_HZ:
+            # A 1 kHz simulation that cannot keep up trips the 250 ms device-lost rule all the time.
+            pytest.skip(f"kuka-sim publishes at {rate:.0f} Hz here (< {MIN_ROBOT_HZ} Hz): machine too loaded")
         yield device
     finally:
         stop_process(proc)
@@ -137,8 +148,8 @@ def _ended_or_resumed(clinic: Clinic, session_id: int) -> bool:
 def _finish(clinic: Clinic, session_id: int, bot: subprocess.Popen, timeout_s: float = 240) -> dict:
     wait_for(lambda: _ended_or_resumed(clinic, session_id), timeout_s=timeout_s, interval_s=0.5,
              what=f"session {session_id} to end")
-    out, _ = bot.communicate(timeout=60)
-    assert bot.returncode == 0, out
+    out, err = bot.communicate(timeout=60)
+    assert bot.returncode == 0, (out, err[-500:])
     summary = json.loads(out.strip().splitlines()[-1])
     assert summary["ended"] and summary["frames"] > 10
     return summary
@@ -264,7 +275,7 @@ def test_adapter_killed_pauses_the_session(clinic) -> None:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     wait_for(lambda: clinic.state(sid) == "paused", timeout_s=5, interval_s=0.02, what="paused")
-    events = clinic.api("GET", f"/sessions/{sid}/events").json()
+    events = clinic.api("GET", f"/sessions/{sid}/events").json()  # stored with the state change
     lost = next(e for e in events if e["kind"] == "device_lost")
     assert lost["detail"]["since_last_sample_ms"] <= 250, lost
     assert any(e["kind"] == "pause" and e["detail"]["by"] == "safety" for e in events)
@@ -330,8 +341,8 @@ def test_bad_session_requests_store_nothing(clinic) -> None:
     assert len(clinic.api("GET", "/sessions").json()) == before
 
 
-def test_server_killed_mid_session_shows_interrupted_and_keeps_its_samples(clinic, kuka) -> None:
-    sid = clinic.session("robot", kuka, targets=LARGE)
+def test_server_killed_mid_session_shows_interrupted_and_keeps_its_samples(clinic) -> None:
+    sid = clinic.session("laptop", targets=LARGE)
     assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
     wait_for(lambda: clinic.api("GET", f"/sessions/{sid}/samples", params={"limit": 1, "offset": 60}).json()["rows"],
              timeout_s=30, what="two seconds of samples")
@@ -346,6 +357,17 @@ def test_server_killed_mid_session_shows_interrupted_and_keeps_its_samples(clini
     s = clinic.api("GET", f"/sessions/{sid}").json()
     assert s["state"] == "interrupted"
     assert clinic.api("GET", f"/sessions/{sid}/events").json()[-1]["kind"] == "interrupted"
-    # The robot's own watchdog caught the dead server (no heartbeats): it reconnects holding compliantly.
+
+
+def test_robot_watchdog_holds_when_the_server_dies(clinic, kuka) -> None:
+    sid = clinic.session("robot", kuka, targets=LARGE)
+    assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
+    wait_for(lambda: _robot_modes(clinic.zenoh, kuka, 0.3)[-1][1] == "impedance", timeout_s=10, what="impedance")
+    clinic.proc.send_signal(signal.SIGKILL)
+    clinic.proc.wait()
+    clinic.start_server()
+    clinic.login()
+    # No heartbeats from the dead server: the robot's own watchdog held it; it reconnects holding compliantly.
     wait_for(lambda: (_robot_modes(clinic.zenoh, kuka, 0.3) or [(0, "")])[-1][1] == "compliant_hold",
              timeout_s=30, what="robot in compliant hold")
+    assert clinic.state(sid) == "interrupted"

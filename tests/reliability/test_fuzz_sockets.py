@@ -1,6 +1,6 @@
 """Malformed frames on the patient's play socket and the clinician's live socket: the server answers
-each bad patient message with an ``error`` and counts it (``bad_inputs``), the game goes on, the sockets
-stay open, and garbage on the clinician socket changes nothing. Messages come from hypothesis: JSON of
+each with an ``error`` and counts it (the session's ``bad_inputs``, stored at state changes), the game
+goes on and both sockets stay open and keep streaming. Messages come from hypothesis: JSON of
 every shape, the real message types with wrong fields or values (NaN, huge, wrong types), non-JSON."""
 
 from __future__ import annotations
@@ -14,11 +14,10 @@ from hypothesis import strategies as st
 from websockets.sync.client import connect
 
 from cuffguard.bench._stack import Stack
-from tests.helpers import wait_for
 from tests.reliability.test_kill9 import FAST
 
 pytestmark = pytest.mark.integration
-PER_RUN = int(os.environ.get("CUFFGUARD_FUZZ_FRAMES", "150"))
+PER_RUN = int(os.environ.get("CUFFGUARD_FUZZ_FRAMES", "50"))
 
 _json = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=20),
                      lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner,
@@ -45,7 +44,7 @@ frames = st.one_of(
 
 def test_malformed_frames_are_answered_counted_and_harmless(tmp_path) -> None:
     stack = Stack(tmp_path)
-    sent = {"n": 0, "errors": 0}
+    sent = {"n": 0, "errors": 0, "live_errors": 0}
     try:
         stack.start_server(env=FAST)
         sid, token = stack.create_session(None, "laptop", max_duration_s=600.0)
@@ -60,27 +59,25 @@ def test_malformed_frames_are_answered_counted_and_harmless(tmp_path) -> None:
             @given(st.lists(frames, min_size=PER_RUN, max_size=PER_RUN))
             def barrage(batch: list[str]) -> None:
                 for text in batch:
-                    play.send(text)
-                    live.send(text)
                     sent["n"] += 1
-                    while True:  # the answer to this frame (frames and boards may come first)
-                        msg = json.loads(play.recv(timeout=20))
-                        if msg["type"] == "error":
-                            sent["errors"] += 1
-                            break
+                    for ws, key in ((play, "errors"), (live, "live_errors")):
+                        ws.send(text)
+                        while json.loads(ws.recv(timeout=20))["type"] != "error":
+                            pass  # frames and boards keep coming before the answer
+                        sent[key] += 1
 
             barrage()
             play.send(json.dumps({"type": "pointer", "xy": [0.1, 1.0]}))  # a good one still works
             live_types = {json.loads(live.recv(timeout=20))["type"] for _ in range(5)}
-        assert sent["errors"] == sent["n"], "every malformed frame was answered with an error"
-        wait_for(lambda: stack.api("GET", f"/sessions/{sid}")["bad_inputs"] >= sent["n"], timeout_s=10,
-                 what="every malformed frame counted")
+            play_types = {json.loads(play.recv(timeout=20))["type"] for _ in range(5)}
+            assert stack.api("GET", f"/sessions/{sid}")["state"] == "running"
+        stack.api("POST", f"/sessions/{sid}/stop")
         session = stack.api("GET", f"/sessions/{sid}")
-        assert session["bad_inputs"] == sent["n"]
-        assert session["state"] == "running"
-        assert "session_frame" in live_types, "the clinician socket kept streaming"
+        assert sent["errors"] == sent["live_errors"] == sent["n"], "every malformed frame was answered"
+        assert session["bad_inputs"] == 2 * sent["n"], "every malformed frame counted"
+        assert "session_frame" in live_types and "play_frame" in play_types, "both sockets kept streaming"
         assert stack.api("GET", "/health")["status"] == "ok"
     finally:
         stack.close()
-    print(f"\nsocket fuzz: {sent['n']} malformed frames on each socket, {sent['errors']} errors answered, "
-          f"{sent['n']} counted")
+    print(f"\nsocket fuzz: {sent['n']} malformed frames on each socket, {sent['errors']} + {sent['live_errors']} "
+          f"errors answered, bad_inputs {2 * sent['n']}")

@@ -91,6 +91,7 @@ def test_sigkill_mid_session_loses_under_a_second(tmp_path) -> None:
             lost = watcher.last_running_t_s - (last if last is not None else 0.0)
             losses.append(lost)
             assert lost <= 1.0, f"cycle {cycle}: lost {lost:.2f} s of samples"
+            print(f"cycle {cycle}: lost {lost:.3f} s", flush=True)
 
             stack.start_server(env=FAST)
             assert stack.api("GET", f"/sessions/{sid}")["state"] == "interrupted"

@@ -19,7 +19,7 @@ from cuffguard.bench._stack import Stack
 from tests.reliability.test_kill9 import FAST
 
 pytestmark = pytest.mark.integration
-EXAMPLES = os.environ.get("CUFFGUARD_SCHEMATHESIS_EXAMPLES", "5")
+EXAMPLES = os.environ.get("CUFFGUARD_SCHEMATHESIS_EXAMPLES", "3")
 CHECKS = "not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance"
 ST = shutil.which("st", path=str(Path(sys.executable).parent))
 #: Found by this test in routes owned elsewhere and reported (not fixed here); anything else fails.

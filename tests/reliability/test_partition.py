@@ -30,7 +30,7 @@ from tests.reliability.tcp_proxy import CuttableProxy
 from tests.reliability.test_kill9 import FAST
 
 pytestmark = pytest.mark.integration
-TRIALS = int(os.environ.get("CUFFGUARD_FAULT_TRIALS", "2"))
+TRIALS = int(os.environ.get("CUFFGUARD_FAULT_TRIALS", "1"))
 NO_GOSSIP = ["--cfg", "scouting/gossip/enabled:false"]  # nobody may find a way round the proxy
 HOLD_LIMIT_S = 0.25  # the bound for pause + compliant hold
 

@@ -102,7 +102,7 @@ def test_bad_patient_inputs_are_rejected_and_counted(db, grid, params) -> None:
             obj = json.loads(text)
         except ValueError:
             continue
-        if obj.get("type") != "intent":
+        if obj.get("type") != "intent" and "NaN" not in text:  # NaN is not JSON; Python's parser allows it
             with pytest.raises(jsonschema.ValidationError):
                 jsonschema.validate(obj, play_input)
     runner, sessions, _ = _runner(db, make_pipeline(grid, params, targets=0.5))

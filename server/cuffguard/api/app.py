@@ -14,6 +14,7 @@ from fastapi.staticfiles import StaticFiles
 from cuffguard import __version__
 from cuffguard.api.errors import ERROR_RESPONSES
 from cuffguard.api.routes import audit, auth, devices, health, patients, play, users, viz
+from cuffguard.api.routes import calibrations as calibration_routes
 from cuffguard.api.routes import sessions as sessions_routes
 from cuffguard.api.security import LoginRateLimiter
 from cuffguard.api.settings import Settings
@@ -94,6 +95,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.include_router(router, prefix="/api/v1", responses=ERROR_RESPONSES)
     for router in (sessions_routes.router, play.router):  # live sessions (issue 10)
         app.include_router(router, prefix="/api/v1", responses=ERROR_RESPONSES)
+    app.include_router(calibration_routes.router, prefix="/api/v1", responses=ERROR_RESPONSES)  # issue 15
     app.state.login_limiter = LoginRateLimiter()  # in memory, per process
     app.include_router(viz.router)  # /viz/<session_id>/ (issue 14), before the web mount
     if (settings.web_dir / "index.html").is_file():

@@ -76,7 +76,8 @@ class Stack:
     def base_url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
-    def start_server(self, *extra: str, timeout_s: float = 300.0, env: dict[str, str] | None = None) -> subprocess.Popen:
+    def start_server(self, *extra: str, timeout_s: float = 300.0,
+                     env: dict[str, str] | None = None) -> subprocess.Popen:
         """(Re)start the server on the same port, bus endpoint and database (``env`` adds variables)."""
         import os
 

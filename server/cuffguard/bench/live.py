@@ -60,7 +60,7 @@ def _bench_user(db_path: str) -> None:
 def _login(port: int) -> dict:
     import httpx
 
-    r = httpx.post(f"http://127.0.0.1:{port}/api/v1/auth/login", timeout=10.0,
+    r = httpx.post(f"http://127.0.0.1:{port}/api/v1/auth/login", timeout=60.0,
                    json={"email": _BENCH_USER, "password": _BENCH_PASSWORD})
     r.raise_for_status()
     return {"cg_session": r.cookies["cg_session"]}

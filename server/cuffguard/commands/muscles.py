@@ -41,6 +41,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "(needs opensim and ../shared/reference)")
     c.add_argument("--poses", type=int, default=40, help="random poses over the thesis range (default 40)")
     c.add_argument("--seed", type=int, default=2026, help="pose seed (default 2026)")
+    c.add_argument("--cone", choices=("mid", "inscribed", "circular"), default=None,
+                   help="stability cone of our solver (default: the solver's, 'mid'; 'circular' = peer-matching "
+                   "mode, exact circular cone via Clarabel)")
     c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
     c.add_argument("--json", action="store_true", help="print the full report as JSON")
     c.add_argument("--no-cache", action="store_true", help="always re-run the peer (default: reuse its results "
@@ -121,6 +124,8 @@ def _compare_peer(args: argparse.Namespace) -> int:
     if args.poses < 2:
         raise UsageError("--poses must be at least 2")
     opts = {} if args.cone_faces is None else {"cone_faces": args.cone_faces}
+    if args.cone is not None:
+        opts["cone"] = args.cone
     from cuffguard.session.grid_cache import cache_dir
 
     rep = compare_with_peer(args.poses, args.seed, None if args.no_cache else cache_dir(), **opts)

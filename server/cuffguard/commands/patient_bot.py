@@ -51,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.monotonic()
     try:
         with connect(url, open_timeout=10, max_size=2**22) as ws:
+            print(f"patient-bot: joined {url.split('/play/')[0]}/play/…", file=sys.stderr, flush=True)
             while time.monotonic() - t0 < args.timeout_s:
                 try:
                     raw = ws.recv(timeout=5.0)

@@ -27,6 +27,7 @@ class SessionConfig:
     rating_period_s: float = 60.0
     seed: int | None = None
     robot_setup: dict = field(default_factory=dict)
+    calibration_id: int | None = None  # camera mode: the F/R fit to use (default: the patient's newest)
 
     def __post_init__(self) -> None:
         groups = set(PROTECTED_GROUPS)
@@ -50,7 +51,7 @@ class SessionConfig:
     @classmethod
     def from_json(cls, data: Mapping) -> SessionConfig:
         known = {"targets", "version", "balancer", "margin", "max_duration_s", "rating_period_s", "seed",
-                 "robot_setup"}
+                 "robot_setup", "calibration_id"}
         values = {k: v for k, v in data.items() if k in known and v is not None}
         values["targets"] = {str(g): float(x) for g, x in dict(values.get("targets", {})).items()}
         return cls(**values)

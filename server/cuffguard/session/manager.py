@@ -12,6 +12,7 @@ import threading
 import numpy as np
 
 from cuffguard.game.rules import GameConfig
+from cuffguard.session.camera_stage import camera_stage_for
 from cuffguard.session.config import SessionConfig
 from cuffguard.session.device_hub import DeviceHub
 from cuffguard.session.device_setup import robot_setup, setup_json
@@ -72,9 +73,13 @@ class SessionManager:
                     "forearm_m": getattr(patient, "forearm_m", None), "hand_m": getattr(patient, "hand_m", None),
                     "mass_kg": getattr(patient, "mass_kg", None), "sex": getattr(patient, "sex", None),
                     "robot_setup": None if setup is None else setup_json(setup)}
+        device = None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
+        camera = camera_stage_for(self.db, record.mode, getattr(device, "kind", None), patient, record.config)
+        if camera is not None and camera.calibration is not None:
+            geometry["camera"] = camera.calibration.to_json()
         runner = SessionRunner(record.id, record.mode, record.device_id, pipe, hub=self.hub, sessions=self.sessions,
                                samples=self.samples, setup=setup, geometry=geometry,
-                               rating_period_s=cfg.rating_period_s)
+                               rating_period_s=cfg.rating_period_s, camera=camera)
         with self._lock:
             self._runners[record.id] = runner
         runner.start()

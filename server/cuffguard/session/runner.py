@@ -28,6 +28,7 @@ from cuffguard.biomech.robot_angles import BraceGeometry
 from cuffguard.bus import codec
 from cuffguard.bus.messages import PoseIntent, RobotCmd, RobotState
 from cuffguard.game.laptop import LaptopConfig, step_dot
+from cuffguard.session.camera_stage import CameraStage
 from cuffguard.session.device_hub import DeviceHub, Received, Subscription
 from cuffguard.session.device_setup import angles_of, arm_wrench_of
 from cuffguard.session.frames import FrameContext, board_message, sample_columns, sample_values, session_frame
@@ -43,6 +44,8 @@ LOST_S = 0.25
 BACK_S = 1.0
 FLUSH_S = 0.5
 MAX_DT_S = 0.1
+#: A join link still shows the final score (an ``end`` message, no game) this long after the end [s].
+TOKEN_GRACE_S = 300.0
 END_STATES = {"completed": "completed", "safety_stop": "safety_stop", "timeout": "stopped"}
 
 
@@ -52,14 +55,16 @@ class SessionRunner:
     def __init__(self, session_id: int, mode: str, device_id: str | None, pipeline: Pipeline, *,
                  hub: DeviceHub | None, sessions: SessionRepository, samples: SampleRepository,
                  setup: BraceGeometry | None, geometry: dict, rating_period_s: float = 60.0,
-                 laptop: LaptopConfig | None = None, on_end: Callable[[SessionRunner], None] | None = None) -> None:
+                 laptop: LaptopConfig | None = None, on_end: Callable[[SessionRunner], None] | None = None,
+                 camera: CameraStage | None = None) -> None:
         if mode != "laptop" and (hub is None or device_id is None):
             raise ValueError(f"a {mode} session needs a device")
         self.session_id, self.mode, self.device_id, self.pipe = session_id, mode, device_id, pipeline
         self.hub, self.sessions, self.samples, self.setup = hub, sessions, samples, setup
         self._geometry, self.rating_period_s, self.on_end = geometry, rating_period_s, on_end
         self.laptop = laptop or LaptopConfig()
-        self.columns = sample_columns(pipeline)
+        self.camera = camera  # camera mode on a skeleton device: angles + Jang's torque level (camera_stage)
+        self.columns = sample_columns(pipeline) + ([] if camera is None else list(camera.columns))
         self.state = "running"
         self.end_reason: str | None = None
         self.bad_inputs = 0
@@ -96,7 +101,8 @@ class SessionRunner:
         self.sessions.update(self.session_id, state="running", started_at=time.time(), columns=self.columns)
         if self.hub is not None and self.device_id is not None:
             self._sub = self.hub.subscribe(self.device_id, notify=None)
-        self._event("start", {})
+        self._event("start", {} if self.camera is None or self.camera.calibration is None
+                    else {"camera": self.camera.calibration.to_json()})
         self.thread.start()
 
     def request(self, action: str, timeout_s: float = 5.0) -> str | None:
@@ -309,7 +315,7 @@ class SessionRunner:
     def _on_sample(self, item: Received) -> None:
         msg = item.msg
         try:
-            q = angles_of(msg, self.setup)
+            q = angles_of(msg, self.setup) if self.camera is None else self.camera.angles_of(msg, self.setup)
             wrench = arm_wrench_of(msg, self.setup)
         except ValueError:
             self.pipe.solver_failures += 1  # an unconvertible pose counts as a failed frame
@@ -350,9 +356,9 @@ class SessionRunner:
                 self._rating_due = True
                 self._next_rating_t = pipe.t_s + self.rating_period_s
                 self._event("rating_prompt", {})
+            row = self._sample_row()
             with self._lock:
-                self._pending_samples.append((self._sample_seq, pipe.t_s, time.time(),
-                                              sample_values(pipe, self._pose, self._force)))
+                self._pending_samples.append((self._sample_seq, pipe.t_s, time.time(), row))
             self._sample_seq += 1
             if tick.ended:
                 reason = tick.reason or "completed"
@@ -361,6 +367,14 @@ class SessionRunner:
                     self._safety = f"fatigue past target by more than the margin: {over}"
                 self._end(END_STATES.get(reason, "stopped"), reason)
 
+    def _sample_row(self) -> np.ndarray:
+        row = sample_values(self.pipe, self._pose, self._force)
+        if self.camera is None:
+            return row
+        for t_s, gap_s in self.camera.take_gaps():
+            self._event("camera_gap", {"camera_t_s": round(t_s, 3), "gap_s": round(gap_s, 3)})
+        return np.concatenate([row, self.camera.values()])
+
     def _publish_frame(self) -> None:
         pipe = self.pipe
         item = self._last_sample
@@ -368,6 +382,8 @@ class SessionRunner:
                            self.state, self._device_online, self._rating_due, self._safety,
                            None if item is None else int(item.msg.t_ns), self._pose, self._force, self._joints)
         frame = session_frame(pipe, ctx, self._seq, time.time_ns())
+        if self.camera is not None:
+            frame["camera"] = self.camera.fields()
         self._seq += 1
         with self._lock:
             board = self._board
@@ -383,6 +399,7 @@ class SessionRunner:
         self.sessions.update(self.session_id, state=state, solver_failures=self.pipe.solver_failures,
                              bad_inputs=self.bad_inputs)
         self._event(event, detail)
+        self._flush()  # state changes are stored at once, with the events that led to them
         self._publish_frame()
 
     def _end(self, state: str, reason: str) -> None:
@@ -395,7 +412,7 @@ class SessionRunner:
         self._flush()
         self.sessions.update(self.session_id, state=state, ended_at=time.time(), result=result,
                              solver_failures=self.pipe.solver_failures, bad_inputs=self.bad_inputs)
-        self.sessions.expire_tokens(self.session_id)
+        self.sessions.expire_tokens(self.session_id, grace_s=TOKEN_GRACE_S)
         self._publish_frame()
         if self.on_end is not None:
             self.on_end(self)

@@ -134,9 +134,9 @@ class SessionRepository:
                              (token_hash, time.time() if now is None else now))
         return int(rows[0]["session_id"]) if rows else None
 
-    def expire_tokens(self, session_id: int) -> None:
-        """Tokens expire with their session."""
-        now = time.time()
+    def expire_tokens(self, session_id: int, grace_s: float = 0.0) -> None:
+        """Tokens expire with their session (after ``grace_s``, in which a link shows only the end)."""
+        until = time.time() + grace_s
         with self.db.transaction() as conn:
             conn.execute("UPDATE session_join_tokens SET expires_at = ? WHERE session_id = ? AND expires_at > ?",
-                         (now, session_id, now))
+                         (until, session_id, until))

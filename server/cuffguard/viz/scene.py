@@ -17,13 +17,14 @@ import viser
 from cuffguard.viz import scene_geometry as sg
 from cuffguard.viz.source import FrameSource, ReviewSource, scene_geometry_from
 
-#: Camera presets (world frame, z up): position, look-at point [m]. Front looks from anterior, side from
-#: the lateral (right) side, top from above.
-_LOOK_AT = (0.15, 0.0, -0.15)
+#: Camera presets (world frame, z up): position, look-at point [m]. Front looks from in front and a little
+#: to the right (so a robot in front does not hide the arm), side from the lateral (right) side, top
+#: from above (slightly anterior, so "up" stays defined).
+_LOOK_AT = (0.1, -0.1, -0.15)
 PRESETS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
-    "front": ((2.0, -0.2, 0.1), _LOOK_AT),
-    "side": ((0.15, -2.1, 0.1), _LOOK_AT),
-    "top": ((0.2, -0.05, 2.2), _LOOK_AT),
+    "front": ((1.7, -0.9, 0.45), _LOOK_AT),
+    "side": ((0.1, -2.1, 0.1), _LOOK_AT),
+    "top": ((0.35, -0.1, 2.2), _LOOK_AT),
 }
 _BONE, _ROBOT, _BRACE, _FORCE = (225, 205, 175), (235, 120, 30), (70, 110, 200), (230, 40, 200)
 _TRAIL = (30, 160, 200)
@@ -88,11 +89,12 @@ class ClientScene:
         segs = self._trail.padded_segments()
         self.trail = sc.add_line_segments("/cg/trail", points=segs.astype(np.float32),
                                           colors=np.broadcast_to(np.array(_TRAIL, np.uint8), segs.shape).copy(),
-                                          thickness=3.0, visible=False)
+                                          thickness=3.0, thickness_units="screen", visible=False)
         self.force = sc.add_arrows("/cg/force", points=np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 1e-3]]]),
                                    colors=_FORCE, shaft_radius=0.008, head_radius=0.02, head_length=0.04,
                                    visible=False)
         self.muscles = sc.add_line_segments("/cg/muscles", points=_EMPTY_SEGMENT, colors=(0, 0, 0), thickness=4.0,
+                                            thickness_units="screen",
                                             visible=False)
         self.robot = None
         if self._robot is not None:
@@ -154,10 +156,10 @@ class ClientScene:
     def set_camera(self, name: str) -> None:
         position, look_at = PRESETS[name]
         cam = self.client.camera
-        with self.client.atomic():
+        with self.client.atomic():  # position first: setting it moves look_at along (viser)
             cam.up_direction = (0.0, 0.0, 1.0)
-            cam.look_at = look_at
             cam.position = position
+            cam.look_at = look_at
 
     # ---- updates (viz thread) -------------------------------------------------------------------------
     def tick(self, cache: dict | None = None) -> bool:

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from cuffguard.api.deps import DbDep
 from cuffguard.api.routes._live import stream_session
+from cuffguard.api.routes.calibrations import check_camera_session
 from cuffguard.api.security import CurrentUserDep, client_address, websocket_user
 from cuffguard.session.config import SessionConfig
 from cuffguard.session.device_setup import robot_setup
@@ -52,6 +53,7 @@ class SessionIn(BaseModel):
     rating_period_s: float = Field(60.0, allow_inf_nan=False)
     seed: int | None = None
     robot_setup: dict | None = None
+    calibration_id: int | None = None
 
 
 def _sessions(request: Request | WebSocket) -> SessionManager:
@@ -116,6 +118,8 @@ def create_session(body: SessionIn, request: Request, user: CurrentUserDep, db: 
             robot_setup(cfg.robot_setup, patient.upper_arm_m)
         except (ValueError, TypeError) as exc:
             raise HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, str(exc)) from None
+    if body.mode == "camera":
+        check_camera_session(db, patient, cfg.calibration_id, state.kind)  # 422: no T_max, foreign calibration
     models = _sessions(request).models
     rec = SessionRepository(db).create(patient.id, device_id, body.mode, cfg.to_json(), dict(models.versions),
                                        user.id)

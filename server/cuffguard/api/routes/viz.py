@@ -127,6 +127,7 @@ def _same_origin(websocket: WebSocket) -> bool:
 
 
 @router.websocket("/viz/{session_id}/")
+@router.websocket("/viz/{session_id}")  # the viser client drops the page path's trailing slash
 async def viz_socket(websocket: WebSocket, session_id: int) -> None:
     if not _same_origin(websocket):
         await websocket.close(code=4403)
