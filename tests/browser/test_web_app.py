@@ -45,6 +45,22 @@ def _changes(locator, what: str, page=None, timeout_s: float = 30) -> None:
     wait_for(changed, timeout_s=timeout_s, interval_s=0.3, what=what)
 
 
+def _press_until(page, button: str, until, timeout_s: float = 60) -> None:
+    """Press ``button`` until the ``until`` button shows (a loaded machine may answer 409 "did not answer
+    in time"; the page shows that and the clinician presses again)."""
+
+    def done() -> bool:
+        if page.get_by_role("button", name=until).count():
+            return True
+        with contextlib.suppress(PlaywrightError):
+            target = page.get_by_role("button", name=button)
+            if target.count() and target.is_enabled(timeout=1_000):
+                target.click(timeout=2_000)
+        return False
+
+    wait_for(done, timeout_s=timeout_s, interval_s=1.0, what=f"{button} to take effect")
+
+
 def _start(page, timeout_s: float = 240) -> None:
     """Press Start until the session runs: the first start of a server may wait for its muscle models
     (answered 409 "still loading" after 30 s; the page shows it, and Start is pressed again)."""
@@ -195,13 +211,9 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         shot(page, "live-1024")
         page.set_viewport_size(DESKTOP)
 
-        # Pause (unless a stuttering device has just paused it), then stop: the page becomes the review.
-        pause = page.get_by_role("button", name="Pause")
-        if pause.count():
-            with contextlib.suppress(PlaywrightError):
-                pause.click(timeout=2_000)
-        page.get_by_role("button", name="Resume").wait_for(timeout=15_000)
-        page.get_by_role("button", name="Stop").click(timeout=15_000)
+        # Pause (a stuttering device may have paused it already), then stop: the page becomes the review.
+        _press_until(page, "Pause", until="Resume")
+        _press_until(page, "Stop", until=re.compile("Download CSV"))
         page.get_by_role("heading", name=re.compile(r"review")).wait_for(timeout=30_000)
         play.get_by_role("heading", name="Well done!").wait_for(timeout=20_000)
         shot(play, "play-end")

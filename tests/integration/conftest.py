@@ -53,7 +53,7 @@ def server(tmp_path_factory) -> Iterator[RunningServer]:
                              "--log-level", "warning"])
     srv = RunningServer(f"http://127.0.0.1:{port}", endpoint, proc, str(db))
     try:
-        wait_for(lambda: srv.get("/api/v1/health").status_code == 200, timeout_s=30, what="server health")
+        wait_for(lambda: srv.get("/api/v1/health").status_code == 200, timeout_s=90, what="server health")
         srv.client = login(srv.base_url, USER_EMAIL)
         yield srv
     finally:

@@ -14,7 +14,7 @@ from websockets.sync.client import connect
 from cuffguard.bench._stack import PASSWORD, Stack
 from tests.reliability.test_kill9 import FAST
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 OTHER = "other@clinic.test"
 
 

@@ -19,6 +19,7 @@ from cuffguard.bus import codec
 from cuffguard.bus.messages import ALL_TYPES
 from tests.reliability.fuzz_payloads import hostile_payloads, mutants
 
+pytestmark = pytest.mark.reliability
 PAYLOADS = int(os.environ.get("CUFFGUARD_FUZZ_PAYLOADS", "3000"))
 MUTANTS = 19
 EXAMPLES = math.ceil(PAYLOADS / (1 + MUTANTS))

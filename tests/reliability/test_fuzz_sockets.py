@@ -16,7 +16,7 @@ from websockets.sync.client import connect
 from cuffguard.bench._stack import Stack
 from tests.reliability.test_kill9 import FAST
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 PER_RUN = int(os.environ.get("CUFFGUARD_FUZZ_FRAMES", "50"))
 
 _json = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=20),

@@ -19,7 +19,7 @@ import pytest
 from cuffguard.bench._stack import Stack
 from tests.helpers import wait_for
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 CYCLES = int(os.environ.get("CUFFGUARD_KILL_CYCLES", "2"))
 #: A coarse balancer grid keeps the server's first start short (the grid is cached after that).
 FAST = {"CUFFGUARD_GRID_RESOLUTION_DEG": "15"}

@@ -18,7 +18,7 @@ import pytest
 from cuffguard.bench._stack import Stack
 from tests.reliability.test_kill9 import FAST
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 EXAMPLES = os.environ.get("CUFFGUARD_SCHEMATHESIS_EXAMPLES", "3")
 CHECKS = "not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance"
 ST = shutil.which("st", path=str(Path(sys.executable).parent))

@@ -29,7 +29,7 @@ from tests.helpers import wait_for
 from tests.reliability.tcp_proxy import CuttableProxy
 from tests.reliability.test_kill9 import FAST
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 TRIALS = int(os.environ.get("CUFFGUARD_FAULT_TRIALS", "1"))
 NO_GOSSIP = ["--cfg", "scouting/gossip/enabled:false"]  # nobody may find a way round the proxy
 HOLD_LIMIT_S = 0.25  # the bound for pause + compliant hold

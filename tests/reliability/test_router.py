@@ -10,7 +10,7 @@ from tests.conftest import free_port
 from tests.helpers import stop_process, wait_for
 from tests.reliability.procs import Router, Server, start_adapter
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 
 
 @pytest.fixture

@@ -15,7 +15,7 @@ from tests.helpers import wait_for
 from tests.reliability.procs import Router
 from tests.reliability.test_kill9 import FAST
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.reliability]
 
 
 def _samples(db_path, sid: int) -> list[tuple[int, float]]:

@@ -16,7 +16,7 @@ from tests.helpers import stop_process, wait_for
 from tests.reliability.pki import make_pki
 from tests.reliability.procs import Router, Server, start_adapter
 
-pytestmark = [pytest.mark.integration,
+pytestmark = [pytest.mark.integration, pytest.mark.reliability,
               pytest.mark.skipif(shutil.which("openssl") is None, reason="needs the openssl command")]
 CONFIGS = REPO_ROOT / "docker" / "zenoh"
 

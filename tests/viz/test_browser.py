@@ -27,7 +27,7 @@ def browser() -> Iterator:
 
     with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
         context = pw.chromium.launch_persistent_context(profile, executable_path=chromium_path(), headless=True,
-                                                        args=GL_ARGS, viewport={"width": 1280, "height": 900})
+                                                        args=GL_ARGS, viewport={"width": 1100, "height": 800})
         try:
             yield context
         finally:
@@ -49,38 +49,24 @@ def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
     page.get_by_role("button", name="Sign in").click()
     page.wait_for_url(f"**/sessions/{sid}", timeout=30_000)
     iframe = page.locator("iframe[src*='/viz/']")
-    try:
-        iframe.wait_for(state="attached", timeout=30_000)
-    except Exception:
-        page.screenshot(path="/tmp/viz_live.png")
-        raise AssertionError(f"no 3D view iframe on {page.url}: {page.inner_text('body')[:500]}") from None
+    iframe.wait_for(state="attached", timeout=30_000)
     assert iframe.get_attribute("src") == f"/viz/{sid}/"
     canvas = page.frame_locator("iframe[src*='/viz/']").locator("canvas").first
-    canvas.wait_for(timeout=60_000)
+    canvas.wait_for(timeout=120_000)
 
     def rendered() -> list[np.ndarray] | None:
-        px = _pixels(canvas.screenshot())
+        px = _pixels(canvas.screenshot(timeout=120_000))  # software WebGL on a busy machine is slow
         return [px] if px.std() > 8.0 and px.max() - px.min() > 60 else None  # not a blank / flat canvas
 
-    try:
-        before = wait_for(rendered, timeout_s=60, interval_s=0.5, what="a non-blank WebGL canvas")[0]
-    except AssertionError:
-        page.screenshot(path="/tmp/viz_live.png", full_page=True)
-        raise
+    before = wait_for(rendered, timeout_s=90, interval_s=0.5, what="a non-blank WebGL canvas")[0]
     with connect(f"ws://127.0.0.1:{viz_server.port}/api/v1/play/{token}") as play:
         for k in range(25):  # drag the laptop pointer far across the board: the arm swings up and across
             play.send(json.dumps({"type": "pointer", "xy": [-0.2 + 0.06 * k, 0.3 + 0.05 * k]}))
             page.wait_for_timeout(80)
 
         def moved() -> float | None:
-            diff = float(np.abs(_pixels(canvas.screenshot()) - before).mean())
+            diff = float(np.abs(_pixels(canvas.screenshot(timeout=120_000)) - before).mean())
             return diff if diff > 0.5 else None
 
-        try:
-            wait_for(moved, timeout_s=30, interval_s=0.5, what="the canvas to change as the arm moves")
-        finally:
-            from PIL import Image
-
-            Image.fromarray(before.astype(np.uint8)).save("/tmp/viz_before.png")
-            canvas.screenshot(path="/tmp/viz_after.png")
+        wait_for(moved, timeout_s=60, interval_s=0.5, what="the canvas to change as the arm moves")
     page.close()

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from cuffguard.biomech.robot_angles import BraceGeometry, arm_wrench_from_sensor, flange_to_angles
 from cuffguard.bus import codec
-from cuffguard.bus.messages import Message, RobotState, ShoulderAngles
+from cuffguard.bus.messages import Message, RobotState, ShoulderAngles, Skeleton
 from cuffguard.session.device_hub import DeviceState
 
 SETUP_FIELDS = tuple(f.name for f in fields(BraceGeometry) if not f.name.startswith("_"))
@@ -82,6 +82,9 @@ def device_state_payload(state: DeviceState | None, setup: BraceGeometry | None 
     if msg is not None:
         try:
             a = angles_of(msg, setup)
+            if a is None and isinstance(msg, Skeleton):  # camera devices: a stateless preview (issue 15)
+                from cuffguard.session.skeleton_preview import skeleton_preview_angles
+                a = skeleton_preview_angles(msg)
             angles = None if a is None else [float(x) for x in a]
         except ValueError:  # a pose the set-up cannot convert: show none rather than a wrong one
             angles = None

@@ -8,6 +8,7 @@ One :class:`~cuffguard.session.runner.SessionRunner` thread per running or pause
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 
@@ -32,6 +33,7 @@ class SessionManager:
         self._runners: dict[int, SessionRunner] = {}
         self._lock = threading.Lock()
         self.models_timeout_s = 30.0
+        self.device_wait_s = 10.0  # start waits this long for a device that is (re)connecting
 
     def recover(self) -> list[int]:
         """Sessions left running/paused by a previous process → ``interrupted``."""
@@ -55,6 +57,10 @@ class SessionManager:
             if self.hub is None or record.device_id is None:
                 raise ValueError("this session needs a device")
             st = self.hub.latest(record.device_id)
+            deadline = time.monotonic() + self.device_wait_s
+            while (st is None or not st.online) and time.monotonic() < deadline:
+                time.sleep(0.1)
+                st = self.hub.latest(record.device_id)
             if st is None or not st.online:
                 raise ValueError(f"device {record.device_id!r} is not online")
         if not self.models.wait(self.models_timeout_s):

@@ -100,7 +100,8 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
         </div>
       )}
       {f && !f.device_online && state !== "created" && (
-        <div class="device-alert" role="alert">Device {session.device_id} is offline — the session is paused until it is back.</div>
+        <div class="device-alert" role="alert">Device {session.device_id} is not sending: the session pauses
+          while it is away; press Resume once it is back online.</div>
       )}
       <div class="live-grid">
         <aside class="card side" aria-labelledby="session-h">
