@@ -24,6 +24,7 @@ import subprocess
 from pathlib import Path
 
 import httpx
+import jsonschema
 import numpy as np
 import pytest
 import websockets
@@ -57,7 +58,7 @@ def write_recording(path: Path, duration_s=30.0, rest_s=5.0, lost=(400, 410)) ->
     joints = {k: v + rng.normal(0, 0.002, v.shape) for k, v in joints.items()}
     joints["ElbowRight"][lost[0]:lost[1]] = np.nan
     cols = ["t"] + [f"{j}_{a}" for j in joints for a in "xyz"]
-    rows = np.column_stack([t] + list(joints.values()))
+    rows = np.column_stack([t, *joints.values()])
     np.savetxt(path, rows, delimiter=",", header=",".join(cols), comments="", fmt="%.5f")
 
 
@@ -112,7 +113,8 @@ def _camera(clinic, device_id: str, source: str, *extra: str) -> subprocess.Pope
 async def _live_and_ratings(clinic, sid: int, token: str, n_frames: int) -> list[dict]:
     ws_base = clinic["base"].replace("http", "ws") + "/api/v1"
     frames: list[dict] = []
-    async with websockets.connect(f"{ws_base}/sessions/{sid}/live", additional_headers=ws_headers(clinic["client"])) as live, \
+    headers = ws_headers(clinic["client"])
+    async with websockets.connect(f"{ws_base}/sessions/{sid}/live", additional_headers=headers) as live, \
             websockets.connect(f"{ws_base}/play/{token}") as play:
         while len(frames) < n_frames:
             msg = json.loads(await asyncio.wait_for(live.recv(), 10))
@@ -161,11 +163,13 @@ def test_camera_session_end_to_end(clinic):
     wait_for(lambda: _api(clinic, "GET", f"/sessions/{sid}").json()["state"] == "stopped", 20, 0.2, "stopped")
     # live: model angles from the skeleton (arm raised: shoulder elevation well above rest) and both levels
     last = frames[-1]
+    jsonschema.validate(last, json.loads((REPO_ROOT / "shared/schemas/ws_session_frame.schema.json").read_text()))
     assert set(last["camera"]) == set(TORQUE) and last["camera"]["mvc_pct"] > 5.0
     assert last["pose_rad"][1] > 0.8 and max(last["fatigue"].values()) > 0.0
     rows = list(csv.DictReader(io.StringIO(_api(clinic, "GET", f"/sessions/{sid}/samples",
                                                 params={"format": "csv"}).text)))
-    assert len(rows) > 200, _api(clinic, "GET", f"/sessions/{sid}/events").json()[:12]
+    assert len(rows) > 200, [e for e in _api(clinic, "GET", f"/sessions/{sid}/events").json()
+                             if e["kind"] not in ("layer_change", "enemy_hit", "bonus")]
     assert all(c in rows[0] for c in (*TORQUE, "camera_frame_ok", "fatigue_infraspinatus", "fatigue_supraspinatus"))
     mf = [float(r["mf_pct"]) for r in rows if r["mf_pct"]]
     live_final, off_final = mf[-1], float(off["mf_pct"][-1])

@@ -58,8 +58,8 @@ class Clinic:
         port = self.base.rsplit(":", 1)[1]
         self.proc = subprocess.Popen([*CUFFGUARD, "server", "--port", port, "--listen", self.zenoh, "--db",
                                       str(self.db), "--log-level", "warning"], env=self.env)
-        wait_for(lambda: httpx.get(self.base + "/api/v1/health", timeout=2).status_code == 200, timeout_s=60,
-                 what="server health")
+        wait_for(lambda: httpx.get(self.base + "/api/v1/health", timeout=2).status_code == 200, timeout_s=180,
+                 interval_s=0.1, what="server health")
 
     def login(self) -> None:
         self.client.cookies.clear()

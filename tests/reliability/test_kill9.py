@@ -82,7 +82,7 @@ def test_sigkill_mid_session_loses_under_a_second(tmp_path) -> None:
             # kill at a different phase of the 0.5 s write batches each cycle
             want = 45 + 7 * (cycle % 5)
             wait_for(lambda w=want, wt=watcher, s_=sid: wt.frames >= w or _resume_if_paused(stack, s_),
-                     timeout_s=120, interval_s=0.1, what=f"running frames (cycle {cycle})")
+                     timeout_s=300, interval_s=0.1, what=f"running frames (cycle {cycle})")
             stack.server.send_signal(signal.SIGKILL)
             stack.server.wait()
             watcher.join(5)

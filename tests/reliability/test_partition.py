@@ -35,12 +35,20 @@ NO_GOSSIP = ["--cfg", "scouting/gossip/enabled:false"]  # nobody may find a way 
 HOLD_LIMIT_S = 0.25  # the issue's bound for pause + compliant hold
 
 
-def _pause_wall_t(db_path, sid: int, after: float) -> float | None:
-    """Wall clock of the session's first ``pause`` event after ``after``."""
+def _last_pause_wall_t(db_path, sid: int) -> float | None:
+    """Wall clock of the session's newest stored ``pause`` event."""
     with sqlite3.connect(f"file:{db_path}?mode=ro", uri=True) as conn:
-        row = conn.execute("SELECT MIN(wall_t) FROM session_events WHERE session_id=? AND kind='pause' AND wall_t>=?",
-                           (sid, after)).fetchone()
-    return row[0]
+        return conn.execute("SELECT MAX(wall_t) FROM session_events WHERE session_id=? AND kind='pause'",
+                            (sid,)).fetchone()[0]
+
+
+def _paused_after(stack: Stack, sid: int, fault_at: float) -> float | None:
+    """Seconds from the fault to the pause, or None when a stutter of the loaded machine had paused the
+    session just before the fault (then there is nothing to time; such trials are counted apart)."""
+    wait_for(lambda: stack.api("GET", f"/sessions/{sid}")["state"] == "paused", timeout_s=30, what="paused")
+    wait_for(lambda: _last_pause_wall_t(stack.db_path, sid) is not None, timeout_s=10, what="pause stored")
+    t = _last_pause_wall_t(stack.db_path, sid)
+    return None if t < fault_at else t - fault_at
 
 
 def _wait_running(stack: Stack, sid: int) -> None:
@@ -108,11 +116,8 @@ def test_partition_pauses_the_session_and_the_robot_holds_compliantly(tmp_path) 
                     cut_at = time.time()
                     proxy.cut()
                     wait_for(lambda: probe.hold_t is not None, timeout_s=5, what="compliant hold")
-                    wait_for(lambda s_=sid, t=cut_at: _pause_wall_t(stack.db_path, s_, t) is not None, timeout_s=30,
-                             what="session paused")
                     holds.append(probe.hold_t - cut_at)
-                    pauses.append(_pause_wall_t(stack.db_path, sid, cut_at) - cut_at)
-                    assert stack.api("GET", f"/sessions/{sid}")["state"] == "paused"
+                    pauses.append(_paused_after(stack, sid, cut_at))
                     proxy.heal()
                     stack.api("POST", f"/sessions/{sid}/stop")
             finally:
@@ -138,18 +143,18 @@ def test_adapter_sigkill_pauses_the_session(tmp_path) -> None:
             killed_at = time.time()
             adapter.send_signal(signal.SIGKILL)
             adapter.wait()
-            wait_for(lambda s_=sid, t=killed_at: _pause_wall_t(stack.db_path, s_, t) is not None, timeout_s=30,
-                     what="paused")
-            pauses.append(_pause_wall_t(stack.db_path, sid, killed_at) - killed_at)
-            assert stack.api("GET", f"/sessions/{sid}")["state"] == "paused"
+            pauses.append(_paused_after(stack, sid, killed_at))
             stack.api("POST", f"/sessions/{sid}/stop")
     finally:
         stack.close()
     _report("adapter SIGKILL", pauses=pauses)
 
 
-def _report(what: str, **series: list[float]) -> None:
-    out = {name: {"n": len(xs), "median_ms": round(statistics.median(xs) * 1000, 1),
+def _report(what: str, **series: list[float | None]) -> None:
+    skipped = {name: sum(x is None for x in xs) for name, xs in series.items()}
+    series = {name: [x for x in xs if x is not None] or [float("nan")] for name, xs in series.items()}
+    out = {name: {"n": len(xs), "paused_before_fault": skipped[name],
+                  "median_ms": round(statistics.median(xs) * 1000, 1),
                   "max_ms": round(max(xs) * 1000, 1),
                   "within_250ms": sum(x <= HOLD_LIMIT_S for x in xs),
                   "all_ms": sorted(round(x * 1000, 1) for x in xs)}

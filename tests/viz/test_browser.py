@@ -40,6 +40,8 @@ def _pixels(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("L"), dtype=float)
 
 
+@pytest.mark.browser
+@pytest.mark.timeout(600)  # software WebGL is slow when the machine is busy
 def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
     sid, token = viz_server.running_session()
     page = browser.new_page()

@@ -15,6 +15,8 @@ import websockets
 from cuffguard.viz.server import camera_message, decode_batch, subprotocol
 from tests.helpers import ws_headers
 
+pytestmark = pytest.mark.integration
+
 
 def _ws_url(srv, sid: int) -> str:
     return f"ws://127.0.0.1:{srv.port}/viz/{sid}/"

@@ -47,6 +47,7 @@ class Probe:
     """What one session's two sockets saw during the current measuring window."""
 
     latencies_ms: list[float] = field(default_factory=list)
+    server_ms: list[float] = field(default_factory=list)
     frames: int = 0
     dropped: int = 0
     last_seq: int | None = None
@@ -55,14 +56,15 @@ class Probe:
     measuring: bool = False
 
     def reset(self) -> None:
-        self.latencies_ms, self.frames, self.dropped, self.patient_frames = [], 0, 0, 0
+        self.latencies_ms, self.server_ms, self.frames, self.dropped, self.patient_frames = [], [], 0, 0, 0
         self.measuring = True
 
 
 async def _clinician(url: str, cookie: str, probe: Probe, stop: asyncio.Event) -> None:
     import websockets
 
-    async with websockets.connect(url, additional_headers={"Cookie": cookie}, max_size=2**23) as ws:
+    async with websockets.connect(url, additional_headers={"Cookie": cookie}, max_size=2**23, open_timeout=60,
+                                  ping_timeout=60) as ws:
         while not stop.is_set():
             try:
                 raw = await asyncio.wait_for(ws.recv(), timeout=1.0)
@@ -79,6 +81,7 @@ async def _clinician(url: str, cookie: str, probe: Probe, stop: asyncio.Event) -
                     probe.dropped += seq - probe.last_seq - 1
                 if msg.get("sample_t_ns"):
                     probe.latencies_ms.append((now_ns - msg["sample_t_ns"]) / 1e6)
+                    probe.server_ms.append((msg["server_t_ns"] - msg["sample_t_ns"]) / 1e6)
             probe.last_seq = seq
 
 
@@ -88,7 +91,7 @@ async def _patient(url: str, seed: int, probe: Probe, stop: asyncio.Event) -> No
     from cuffguard.game.remote_player import RemotePlayer
 
     bot = RemotePlayer(seed)
-    async with websockets.connect(url, max_size=2**23) as ws:
+    async with websockets.connect(url, max_size=2**23, open_timeout=60, ping_timeout=60) as ws:
         while not stop.is_set() and not bot.ended:
             try:
                 raw = await asyncio.wait_for(ws.recv(), timeout=1.0)
@@ -118,6 +121,7 @@ def _level(stack: Stack, probes: list[Probe], seconds: float, warmup_s: float, l
     for p in probes:
         p.measuring = False
     lat = np.concatenate([np.asarray(p.latencies_ms, dtype=float) for p in probes]) if probes else np.zeros(0)
+    srv = np.concatenate([np.asarray(p.server_ms, dtype=float) for p in probes]) if probes else np.zeros(0)
     n = len(probes)
     rates = [p.frames / wall for p in probes]
     return {
@@ -125,6 +129,9 @@ def _level(stack: Stack, probes: list[Probe], seconds: float, warmup_s: float, l
         "latency_ms_p50": round(float(np.percentile(lat, 50)), 2) if lat.size else None,
         "latency_ms_p99": round(float(np.percentile(lat, 99)), 2) if lat.size else None,
         "latency_ms_max": round(float(lat.max()), 2) if lat.size else None,
+        # sample → frame built in the server (server_t_ns): the rest of latency_ms is socket + client
+        "server_latency_ms_p50": round(float(np.percentile(srv, 50)), 2) if srv.size else None,
+        "server_latency_ms_p99": round(float(np.percentile(srv, 99)), 2) if srv.size else None,
         "frames": int(sum(p.frames for p in probes)),
         "frames_dropped": int(sum(p.dropped for p in probes)),
         "clinician_frames_per_s_min": round(min(rates), 1) if rates else None,

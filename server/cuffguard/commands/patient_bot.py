@@ -49,29 +49,31 @@ def run(args: argparse.Namespace) -> int:
     url = play_url(args.server, args.token)
     bot = RemotePlayer(args.seed)
     t0 = time.monotonic()
+    refused = None
     try:
         with connect(url, open_timeout=10, max_size=2**22) as ws:
             print(f"patient-bot: joined {url.split('/play/')[0]}/play/…", file=sys.stderr, flush=True)
-            while time.monotonic() - t0 < args.timeout_s:
+            while time.monotonic() - t0 < args.timeout_s and not bot.ended:
                 try:
                     raw = ws.recv(timeout=5.0)
                 except TimeoutError:
                     continue
-                for reply in bot.handle(json.loads(raw)):
-                    ws.send(json.dumps(reply))
-                if bot.ended or bot.rejected:
+                except ConnectionClosed as closed:  # messages sent before the close were read already
+                    code = closed.rcvd.code if closed.rcvd else None
+                    refused = code if code in (4401, 4404) else None
                     break
-    except ConnectionClosed as closed:
-        code = closed.rcvd.code if closed.rcvd else None
-        if code in (4401, 4404):
-            print(f"cuffguard patient-bot: error: the link was refused (close code {code})", file=sys.stderr)
-            return 2
+                for reply in bot.handle(json.loads(raw)):
+                    try:
+                        ws.send(json.dumps(reply))
+                    except ConnectionClosed:  # the game just ended: read what is left (the end message)
+                        break
     except (InvalidStatus, OSError) as exc:
         print(f"cuffguard patient-bot: error: cannot connect to {url}: {exc}", file=sys.stderr)
         return 1
+    if refused is not None:
+        print(f"cuffguard patient-bot: error: the link was refused (close code {refused})", file=sys.stderr)
+        return 2
     summary = bot.summary()
     summary["wall_s"] = round(time.monotonic() - t0, 2)
     print(json.dumps(summary))
-    if bot.rejected:
-        return 2
     return 0 if bot.ended else 1

@@ -30,7 +30,6 @@ class RemotePlayer:
         self.allowed: np.ndarray | None = None
         self.intensity: np.ndarray | None = None
         self.ended = False
-        self.rejected = False
         self.end: dict | None = None
         self.counts = {"frames": 0, "boards": 0, "ratings": 0, "inputs": 0, "errors": 0}
         self._rated_prompt = False

@@ -118,7 +118,7 @@ class ClientScene:
 
     def _build_gui(self) -> None:
         gui = self.client.gui
-        gui.configure_theme(control_layout="collapsible", dark_mode=False, show_logo=False)
+        gui.configure_theme(dark_mode=False, show_logo=False)
         self.status = gui.add_markdown(f"**Session {self.session_id}**")
         self.layer_slider = gui.add_slider("Grid layer", min=0, max=1, step=1, initial_value=0, disabled=True)
         self.follow = gui.add_checkbox("Follow session layer", initial_value=True)
