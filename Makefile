@@ -15,6 +15,7 @@ run: setup
 
 test: setup chromium
 	$(BIN)/ruff check server tests
+	$(BIN)/mypy
 	cd web && npm run typecheck
 	$(BIN)/python -m pytest
 
@@ -42,6 +43,7 @@ chromium:
 
 lint: setup
 	$(BIN)/ruff check server tests
+	$(BIN)/mypy
 	cd web && npm run typecheck
 
 clean:

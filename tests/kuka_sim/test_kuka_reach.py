@@ -1,11 +1,13 @@
-"""Reachability of thesis range-of-motion poses for a patient placement (robotsim/reach.py)."""
+"""Reachability of thesis range-of-motion poses for a patient placement (robotsim/reach.py, ik_batch, placement)."""
 
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 
 from cuffguard.biomech import robot_angles as ra
-from cuffguard.robotsim.config import SimConfig
+from cuffguard.robotsim import ik_batch, iiwa, placement
+from cuffguard.robotsim.config import PLACEMENTS, SimConfig
 from cuffguard.robotsim.reach import reachability, thesis_test_poses
 
 
@@ -16,12 +18,48 @@ def test_thesis_test_poses_span_table_ii() -> None:
     np.testing.assert_allclose(p.max(axis=0), [80, 144, 90])
 
 
+def test_batched_kinematics_match_pinocchio() -> None:
+    tool = iiwa.Tool()
+    robot = iiwa.build(tool)
+    q = np.random.default_rng(3).uniform(-iiwa.Q_LIMIT, iiwa.Q_LIMIT, size=(6, 7))
+    rot, pos, _, _ = ik_batch.forward(q, ik_batch.brace_in_link7(tool))
+    for i in range(len(q)):
+        pose = iiwa.frame_pose(robot, q[i], robot.brace)
+        np.testing.assert_allclose(rot[i], pose.rotation, atol=1e-12)
+        np.testing.assert_allclose(pos[i], pose.translation, atol=1e-12)
+    # and the solver lands on a pose pinocchio agrees with, from a start far away
+    target = iiwa.frame_pose(robot, q[0] * 0.5, robot.brace)
+    qs, pe, re = ik_batch.solve(target.rotation[None], target.translation[None], tool, n_seeds=8, iters=100)
+    k = int(np.argmin(pe[0] + re[0]))
+    assert pe[0, k] < 1e-4 and re[0, k] < 1e-4
+    err = pin.log6(iiwa.frame_pose(robot, qs[0, k], robot.brace).actInv(target)).vector
+    assert np.linalg.norm(err) < 2e-4
+
+
+def test_server_default_set_up_is_the_simulators() -> None:
+    """The server converts flange poses with BraceGeometry's defaults: they must be the simulator's."""
+    cfg, lab = SimConfig(), ra.BraceGeometry()
+    np.testing.assert_allclose(lab.shoulder_rot, cfg.shoulder_rot, atol=1e-12)
+    np.testing.assert_allclose(lab.shoulder_pos, cfg.shoulder_pos, atol=1e-12)
+    np.testing.assert_allclose(lab.gravity_base, cfg.gravity_base, atol=1e-12)
+
+
+def test_placements_keep_the_patient_upright() -> None:
+    for name, p in PLACEMENTS.items():
+        r_bp, _, g_b = p.arrays()
+        np.testing.assert_allclose(r_bp.T @ g_b, [0.0, -9.81, 0.0], atol=1e-9, err_msg=name)  # gravity down P's y
+        assert placement.clearance_penalty(r_bp, np.asarray(p.shoulder_pos)) == 0.0, name
+
+
 def test_reach_of_the_default_set_up() -> None:
     cfg = SimConfig()
     start_model_q = ra.thorax_angles_to_model_q(cfg.start_angles)  # the simulator starts there: reachable
+    poses = np.stack([start_model_q, np.radians([20.0, 60.0, 0.0]), np.radians([-80.0, 144.0, 90.0]),
+                      np.radians([80.0, 0.0, -80.0])])
+    near = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, poses, tool=cfg.tool,
+                        gravity_base=cfg.gravity_base)
+    assert near.reachable.all() and set(near.reason) == {""}
+    assert np.all(near.torque_ratio <= 1.0) and np.all(np.isfinite(near.joints))
     far = np.asarray(cfg.shoulder_pos) + np.array([3.0, 0.0, 0.0])
-    poses = np.stack([start_model_q, np.radians([20.0, 60.0, 0.0])])
-    near = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, poses, tool=cfg.tool)
-    assert near.reachable[0] and near.reason[0] == ""
-    away = reachability(cfg.shoulder_rot, far, cfg.geometry.humerus_m, poses, tool=cfg.tool)
+    away = reachability(cfg.shoulder_rot, far, cfg.geometry.humerus_m, poses[:2], tool=cfg.tool)
     assert not away.reachable.any() and set(away.reason) == {"ik"} and away.fraction == 0.0

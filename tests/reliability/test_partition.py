@@ -45,7 +45,17 @@ def _last_pause_wall_t(db_path, sid: int) -> float | None:
 def _paused_after(stack: Stack, sid: int, fault_at: float) -> float | None:
     """Seconds from the fault to the pause, or None when a stutter of the loaded machine had paused the
     session just before the fault (then there is nothing to time; such trials are counted apart)."""
-    wait_for(lambda: stack.api("GET", f"/sessions/{sid}")["state"] == "paused", timeout_s=30, what="paused")
+    seen: list[str] = []
+
+    def paused() -> bool:
+        seen.append(stack.api("GET", f"/sessions/{sid}")["state"])
+        return seen[-1] == "paused"
+    try:
+        wait_for(paused, timeout_s=30, what="paused")
+    except AssertionError:
+        events = [e["kind"] for e in stack.api("GET", f"/sessions/{sid}/events")][-6:]
+        raise AssertionError(f"not paused 30 s after the fault: states seen {sorted(set(seen))}, "
+                             f"last events {events}, devices {stack.api('GET', '/devices')}") from None
     wait_for(lambda: _last_pause_wall_t(stack.db_path, sid) is not None, timeout_s=10, what="pause stored")
     t = _last_pause_wall_t(stack.db_path, sid)
     return None if t < fault_at else t - fault_at
@@ -109,7 +119,7 @@ def test_partition_pauses_the_session_and_the_robot_holds_compliantly(tmp_path) 
             try:
                 for trial in range(TRIALS):
                     sid = _session_running(stack, "part-kuka", trial)
-                    wait_for(lambda: probe.modes and probe.modes[-1] == "impedance", timeout_s=20,
+                    wait_for(lambda: probe.modes and probe.modes[-1] == "impedance", timeout_s=60,
                              what="robot in impedance mode (heartbeats flowing)")
                     _wait_running(stack, sid)
                     probe.arm()

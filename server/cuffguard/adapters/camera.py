@@ -73,6 +73,7 @@ class CameraAdapter(Adapter):
     kind = "skeleton"
     config_class = CameraAdapterConfig
     description = "skeleton frames (Kinect-style joints) from replay:FILE, synthetic:PROTOCOL or webcam:INDEX"
+    config: CameraAdapterConfig
 
     def __init__(self, config: CameraAdapterConfig, session) -> None:
         super().__init__(config, session)

@@ -71,6 +71,7 @@ class _Pipeline(threading.Thread):
         self.stop = threading.Event()
         self.record = False
         self.steps_ms: list[float] = []
+        self.steps_cpu_ms: list[float] = []
 
     def run(self) -> None:
         import numpy as np
@@ -79,11 +80,11 @@ class _Pipeline(threading.Thread):
         next_t = time.perf_counter()
         while not self.stop.is_set():
             q = np.array([0.5 + 0.3 * math.sin(k * 1e-3), 0.8 + 0.2 * math.cos(k * 7e-4), 0.1])
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.thread_time()
             self.solver.solve(q, qd=np.zeros(3), dt_s=1e-3)
-            dt = (time.perf_counter() - t0) * 1e3
             if self.record:
-                self.steps_ms.append(dt)
+                self.steps_ms.append((time.perf_counter() - t0) * 1e3)
+                self.steps_cpu_ms.append((time.thread_time() - c0) * 1e3)
             k += 1
             next_t += 1e-3
             delay = next_t - time.perf_counter()
@@ -158,12 +159,19 @@ def run(args: argparse.Namespace) -> dict:
     return out
 
 
+def _steps(pipeline: _Pipeline, seconds: float) -> dict:
+    wall, cpu = _percentiles(pipeline.steps_ms), _percentiles(pipeline.steps_cpu_ms)
+    return {**wall, "cpu_median_ms": cpu.get("median_ms"), "cpu_p99_ms": cpu.get("p99_ms"),
+            "steps_per_s": round(wall["n"] / seconds, 1)}
+
+
 def _pipeline_only(pipeline: _Pipeline, seconds: float) -> dict:
     pipeline.steps_ms.clear()
+    pipeline.steps_cpu_ms.clear()
     pipeline.record = True
     time.sleep(seconds)
     pipeline.record = False
-    return _percentiles(pipeline.steps_ms)
+    return _steps(pipeline, seconds)
 
 
 def _with_clients(viz, source, pipeline: _Pipeline, n: int, seconds: float) -> tuple[dict, dict]:
@@ -177,11 +185,13 @@ def _with_clients(viz, source, pipeline: _Pipeline, n: int, seconds: float) -> t
             time.sleep(0.05)
         time.sleep(1.0)  # let the initial scenes go out
         viz.stats.tick_ms.clear()
+        viz.stats.tick_cpu_ms.clear()
         pipeline.steps_ms.clear()
+        pipeline.steps_cpu_ms.clear()
         pipeline.record = True
         time.sleep(seconds)
         pipeline.record = False
-        ticks = list(viz.stats.tick_ms)
+        ticks, ticks_cpu = list(viz.stats.tick_ms), list(viz.stats.tick_cpu_ms)
     finally:
         proc.terminate()
         proc.wait(10.0)
@@ -189,8 +199,11 @@ def _with_clients(viz, source, pipeline: _Pipeline, n: int, seconds: float) -> t
     while viz.clients() and time.monotonic() < deadline:
         time.sleep(0.05)
     result = _percentiles(ticks)
-    result["per_client_median_ms"] = round(result.get("median_ms", 0.0) / n, 4)
-    return result, _percentiles(pipeline.steps_ms)
+    cpu = _percentiles(ticks_cpu)
+    result.update(cpu_median_ms=cpu.get("median_ms"), cpu_p99_ms=cpu.get("p99_ms"),
+                  cpu_per_client_median_ms=round((cpu.get("median_ms") or 0.0) / n, 4),
+                  ticks_per_s=round(len(ticks) / seconds, 1))
+    return result, _steps(pipeline, seconds)
 
 
 class _BenchSource:

@@ -229,13 +229,15 @@ def segment_lengths(side: Side, joints: Mapping[str, NDArray[np.float64]]) -> tu
 
 def person_arm(config: CameraConfig, joints: Mapping[str, NDArray[np.float64]] | None = None) -> ArmParams:
     """De Leva arm parameters from the config, filling missing lengths from the recording."""
-    lengths = (config.upper_arm_m, config.forearm_m, config.hand_m)
-    if any(v is None for v in lengths):
+    upper, fore, hand = config.upper_arm_m, config.forearm_m, config.hand_m
+    if upper is None or fore is None or hand is None:
         if joints is None:
             raise ValueError("segment lengths are required (no recording to measure them from)")
-        measured = segment_lengths(config.side, joints)
-        lengths = tuple(m if v is None else v for v, m in zip(lengths, measured, strict=True))
-    return arm_params(config.sex, config.mass_kg, *lengths, held_kg=config.held_kg,  # type: ignore[misc]
+        m_upper, m_fore, m_hand = segment_lengths(config.side, joints)
+        upper = m_upper if upper is None else upper
+        fore = m_fore if fore is None else fore
+        hand = m_hand if hand is None else hand
+    return arm_params(config.sex, config.mass_kg, upper, fore, hand, held_kg=config.held_kg,
                       hand_to=config.hand_to)
 
 

@@ -105,7 +105,7 @@ class _SubstepTCM:
             ma, _, mf = self.state
             out = simulate([self._prev[0], t], [self._prev[1], tl], self.config.tcm,
                            TCMState(ma, 100.0 - ma - mf, mf), self.config.tcm_max_step_s)
-            self.state = tuple(out[1].tolist())  # type: ignore[assignment]
+            self.state = tuple(out[1].tolist())
         self._prev = (t, tl)
         return self.state
 

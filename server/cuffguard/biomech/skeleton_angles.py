@@ -176,13 +176,13 @@ class ArmAngleTracker:
         atan2, cos, sin, hypot = math.atan2, math.cos, math.sin, math.hypot
         prev1, prev3 = self.prev1, self.prev3
         q1 = prev1 if (prev1 is not None and hypot(ux, uy) < self.eps) else _nearest(atan2(uy, ux), prev1)
-        c1, s1 = cos(q1), sin(q1)  # type: ignore[arg-type]
+        c1, s1 = cos(q1), sin(q1)
         q2 = atan2(-uz, ux * c1 + uy * s1)
         c2, s2 = cos(q2), sin(q2)
         f_x2 = s2 * c1 * fx + s2 * s1 * fy + c2 * fz
         f_y2 = -s1 * fx + c1 * fy
         q3 = prev3 if (prev3 is not None and hypot(f_x2, f_y2) < self.eps) else _nearest(atan2(-f_x2, f_y2), prev3)
-        q4 = atan2(-(fx * ux + fy * uy + fz * uz), -sin(q3) * f_x2 + cos(q3) * f_y2)  # type: ignore[arg-type]
+        q4 = atan2(-(fx * ux + fy * uy + fz * uz), -sin(q3) * f_x2 + cos(q3) * f_y2)
         self.prev1, self.prev3 = q1, q3
         if self._raw2 is not None:  # as numpy.unwrap: jumps of π or more are taken modulo 2π
             d2, d4 = q2 - self._raw2, q4 - self._raw4
@@ -191,7 +191,7 @@ class ArmAngleTracker:
             if abs(d4) >= _PI:
                 self._wrap4 += ((d4 + _PI) % _TWO_PI - _PI) - d4
         self._raw2, self._raw4 = q2, q4
-        return q1, q2 + self._wrap2, q3, q4 + self._wrap4  # type: ignore[return-value]
+        return q1, q2 + self._wrap2, q3, q4 + self._wrap4
 
 
 def continuous_arm_angles(

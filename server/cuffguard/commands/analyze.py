@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import cast
 
 ORDER = 40
 #: Unit "up" vectors of the recording frame the user may choose (gravity is −9.80655 × up).
@@ -84,7 +85,7 @@ LONG_FILE_FRAMES = 200_000
 
 def config_from_args(args: argparse.Namespace, tmax_nm: float | None, held_kg: float = 0.0):
     from cuffguard.biomech.arm4 import G_REFERENCE
-    from cuffguard.biomech.camera_pipeline import CameraConfig
+    from cuffguard.biomech.camera_pipeline import CameraConfig, TCMIntegrator
     from cuffguard.biomech.filters import FilterConfig
     from cuffguard.cli import UsageError
     from cuffguard.fatigue.tcm import TCMParams
@@ -93,14 +94,17 @@ def config_from_args(args: argparse.Namespace, tmax_nm: float | None, held_kg: f
         tcm = TCMParams(F=getattr(args, "F", DEFAULT_F), R=getattr(args, "R", DEFAULT_R))
         filters = FilterConfig(mode=args.filter.replace("-", "_"), angle_window=args.filter_window,
                                torque_window=args.filter_window, derivative_window=args.derivative_window)
+        up_x, up_y, up_z = UP_AXES[args.up]
+        # An argparse choice; CameraConfig.__post_init__ rejects anything else.
+        integrator = cast(TCMIntegrator, getattr(args, "tcm_integrator", "per-frame").replace("-", "_"))
         return CameraConfig(
             side=args.side, sex=args.sex, mass_kg=args.mass_kg, tmax_nm=tmax_nm,
             upper_arm_m=args.upper_arm_m, forearm_m=args.forearm_m, hand_m=args.hand_m,
             held_kg=held_kg, tcm=tcm, filters=filters, frame_mode=args.body_frame,
             forearm_end=args.forearm_end, hand_to=args.hand_params,
             ce_mode=getattr(args, "ce_mode", "instantaneous"),
-            tcm_integrator=getattr(args, "tcm_integrator", "per-frame").replace("-", "_"),
-            gravity=tuple(-G_REFERENCE * c for c in UP_AXES[args.up]),
+            tcm_integrator=integrator,
+            gravity=(-G_REFERENCE * up_x, -G_REFERENCE * up_y, -G_REFERENCE * up_z),
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from None

@@ -39,16 +39,18 @@ def run(args: argparse.Namespace) -> int:
     res = fit_fr(sessions)
     out: dict[str, object] = {"F": res.F, "R": res.R, "rmse_borg": res.rmse, "sessions": len(sessions),
                               "evaluations": res.evaluations}
+    folds: list[dict[str, float]] = []
     if args.loo:
         if len(sessions) < 2:
             raise UsageError("--loo needs at least two --session pairs")
-        out["loo"] = [{"left_out": f.left_out, "F": f.F, "R": f.R, "train_rmse": f.train_rmse,
-                       "test_rmse": f.test_rmse} for f in leave_one_out(sessions)]
+        folds = [{"left_out": f.left_out, "F": f.F, "R": f.R, "train_rmse": f.train_rmse,
+                  "test_rmse": f.test_rmse} for f in leave_one_out(sessions)]
+        out["loo"] = folds
     if args.json:
         print(json.dumps(out, indent=2))
     else:
         print(f"F = {res.F:.5f} 1/s, R = {res.R:.5f} 1/s, RMSE = {res.rmse:.3f} Borg over {len(sessions)} session(s)")
-        for f in out.get("loo", []):  # type: ignore[union-attr]
+        for f in folds:
             print(f"  leave out {f['left_out']}: F = {f['F']:.5f}, R = {f['R']:.5f}, "
                   f"train RMSE {f['train_rmse']:.3f}, test RMSE {f['test_rmse']:.3f}")
     return 0

@@ -105,9 +105,9 @@ def _moment_arms(args: argparse.Namespace) -> int:
         print(json.dumps(out, indent=2))
     else:
         print(f"{'muscle':28s} {'length mm':>9s} " + " ".join(f"{c + ' mm':>15s}" for c in COORDINATES))
-        for name, v in muscles.items():
-            arms = " ".join(f"{1e3 * v['moment_arm_m'][c]:15.2f}" for c in COORDINATES)
-            print(f"{name:28s} {1e3 * v['length_m']:9.2f} {arms}")
+        for i, name in enumerate(geo.names):
+            arms = " ".join(f"{1e3 * float(s.moment_arms_m[i, j]):15.2f}" for j in range(len(COORDINATES)))
+            print(f"{name:28s} {1e3 * float(s.lengths_m[i]):9.2f} {arms}")
         if s.clamped:
             print("pose outside the table: clamped to its range")
     return 0

@@ -78,9 +78,11 @@ def run(args: argparse.Namespace) -> int:
 
 
 DEMO_EMAIL = "demo@cuffguard.local"
-DEMO_PATIENT = {"code": "DEMO-001", "display_name": "Demo patient", "side": "right", "sex": "male",
-                "mass_kg": 75.0, "upper_arm_m": 0.30, "forearm_m": 0.27, "hand_m": 0.19, "tmax_nm": None,
-                "notes": "made by `cuffguard run` for trying things out"}
+DEMO_PATIENT_CODE = "DEMO-001"
+DEMO_PATIENT: dict[str, object] = {
+    "code": DEMO_PATIENT_CODE, "display_name": "Demo patient", "side": "right", "sex": "male", "mass_kg": 75.0,
+    "upper_arm_m": 0.30, "forearm_m": 0.27, "hand_m": 0.19, "tmax_nm": None,
+    "notes": "made by `cuffguard run` for trying things out"}
 
 
 def ensure_demo(db) -> tuple[str, str | None] | None:
@@ -100,7 +102,7 @@ def ensure_demo(db) -> tuple[str, str | None] | None:
     password = secrets.token_urlsafe(12)  # 16 characters, ~96 bits
     user = users.create(DEMO_EMAIL, password, role="clinician", display_name="Demo clinician")
     patients = PatientRepository(db)
-    if patients.by_code(DEMO_PATIENT["code"]) is None:
+    if patients.by_code(DEMO_PATIENT_CODE) is None:
         patients.create(user.id, DEMO_PATIENT)
     return DEMO_EMAIL, password
 

@@ -73,11 +73,14 @@ class PredictiveConfig:
     switch_hysteresis: float = 0.02
     correct_rates: bool = False
     largest_region: bool = True
+    reserve: float = 0.0
+    reserve_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
                 and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
-                and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1]):
+                and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1]
+                and self.reserve >= 0 and 0 <= self.reserve_fraction < 1):
             raise ValueError(f"invalid PredictiveConfig {self}")
 
 
@@ -132,13 +135,17 @@ def predictive_balance(
     p_n, p_m = pess[n], pess[m]
     base = BalancerConfig(largest_region=config.largest_region)
     keep = {"anchor": anchor, "anchor_min_cells": config.min_cells}
-    r = z[n] / z[m] if z[m] > 0 else float("inf")
+    # Reserve: while n still needs much, m is planned to stop short of its target by
+    # min(reserve, reserve_fraction·z_n), so unplanned loading of m on transits eats the reserve
+    # instead of overshooting; the reserve shrinks to zero as n arrives.
+    z_m = z[m] - min(config.reserve, config.reserve_fraction * max(z[n], 0.0))
+    r = z[n] / z_m if z_m > 0 else float("inf")
     tol, margin = config.tolerance, config.margin
-    overshoot = predicted_overshoot(g_n, g_m, z[n], z[m], sample_time_s) if z[m] > 0 else None
+    overshoot = predicted_overshoot(g_n, g_m, z[n], z_m, sample_time_s) if z_m > 0 else None
     for widened in range(config.max_widen + 1):
         if overshoot is not None:
             # Early on a relative bound (feedback has time to correct), at the end an absolute one.
-            bound = max(margin, tol * z[m])
+            bound = max(margin, tol * z_m)
             band = valid & (overshoot <= bound)
             if band.any():
                 values = 0.5 * (1.0 - overshoot / bound) + 0.5 * normalise(g_n, band)

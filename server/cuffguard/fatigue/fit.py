@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TypedDict, Unpack
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -143,6 +144,17 @@ def fit_fr(
     return FitResult(F=float(F), R=float(R), rmse=fx, evaluations=evals)
 
 
+class FitOptions(TypedDict, total=False):
+    """Keyword options of :func:`fit_fr` that :func:`leave_one_out` passes through."""
+
+    f_bounds: tuple[float, float]
+    r_bounds: tuple[float, float]
+    coarse: int
+    tol_log: float
+    max_iter: int
+    resample_s: float
+
+
 @dataclass(frozen=True)
 class LOOFold:
     left_out: int
@@ -152,7 +164,7 @@ class LOOFold:
     test_rmse: float
 
 
-def leave_one_out(sessions: Sequence[Session], **fit_kwargs: float) -> list[LOOFold]:
+def leave_one_out(sessions: Sequence[Session], **fit_kwargs: Unpack[FitOptions]) -> list[LOOFold]:
     """Jang's leave-one-out cross-validation: fit on all sessions but one, test on that one."""
     if len(sessions) < 2:
         raise ValueError("leave-one-out needs at least two sessions")

@@ -13,10 +13,10 @@ default (MISSION, "Peternel fatigue model").
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.fatigue.peternel import PeternelParams
 from cuffguard.muscles.groups import PROTECTED_GROUPS, group_indices
@@ -29,7 +29,7 @@ THESIS_TRACKED_BUNDLE: dict[str, str] = {"infraspinatus": "Infraspinatus_S", "su
 MODEL_F_MAX_N: dict[str, float] = {"Infraspinatus_I": 1037.4, "Infraspinatus_S": 967.4,
                                    "Supraspinatus_P": 326.2, "Supraspinatus_A": 543.2}
 
-_REDUCERS = {"max": np.max, "mean": np.mean, "min": np.min}
+_REDUCERS: dict[str, Callable[[NDArray[np.float64]], float]] = {"max": np.max, "mean": np.mean, "min": np.min}
 
 
 def _bundles(groups: Mapping[str, Sequence[str]]) -> tuple[str, ...]:

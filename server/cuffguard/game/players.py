@@ -122,8 +122,9 @@ class ControllerPlayer(_Player):
             if have.size:
                 target_layer = int(have[np.abs(have - layer).argmin()])
                 self.goal = None
-        goal_ok = self.goal is not None and allowed[self.goal]
-        reached = goal_ok and np.hypot(*(self.board.position_of_cell(*self.goal[1:]) - q[:2])) < 0.05
+        goal = self.goal
+        goal_ok = goal is not None and bool(allowed[goal])
+        reached = goal is not None and goal_ok and np.hypot(*(self.board.position_of_cell(*goal[1:]) - q[:2])) < 0.05
         enemy_close = np.hypot(*(enemy_xy - q[:2])) < self.cfg.enemy_fear_rad
         keep_chasing = goal_ok and self.goal == self.chasing_bonus and not enemy_close
         if (not goal_ok or reached or here_bad or enemy_close) and not keep_chasing:

@@ -68,12 +68,12 @@ class OsimShoulder:
         self.names = tuple(m.getName() for m in self.muscles)
         self.paths = [osim.GeometryPath.safeDownCast(m.getPath()) for m in self.muscles]
 
-    def set_pose(self, q: Sequence[float]) -> None:
+    def set_pose(self, q: Sequence[float] | np.ndarray) -> None:
         for c, v in zip(self.coords, q, strict=True):
             c.setValue(self.state, float(v), False)
         self.model.realizePosition(self.state)
 
-    def geometry(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def geometry(self, q: Sequence[float] | np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Lengths (n,), moment arms (n, 3) and arm force directions (n, 3) at pose ``q`` [rad]."""
         self.set_pose(q)
         s = self.state

@@ -93,7 +93,7 @@ def write_table(table: GeometryTable, path: str | os.PathLike, extra_metadata: d
     arrays = _encode(table)
     digest = _hash(arrays)
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # numpy stubs type **kwds as allow_pickle: bool
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(buf.getvalue())
     meta = {"format": FORMAT, "content_hash": digest, **table.metadata, **(extra_metadata or {})}

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.robotsim.iiwa import N_JOINTS, Q_LIMIT, TAU_LIMIT
 
@@ -30,7 +30,7 @@ MAX_STIFFNESS = np.array([5000.0, 5000.0, 5000.0, 300.0, 300.0, 300.0])
 MAX_DAMPING = np.array([200.0, 200.0, 200.0, 20.0, 20.0, 20.0])
 
 
-def check_gains(stiffness: NDArray, damping: NDArray) -> tuple[NDArray, NDArray]:
+def check_gains(stiffness: ArrayLike, damping: ArrayLike) -> tuple[NDArray, NDArray]:
     """Validate 6 stiffnesses (N/m ×3, N·m/rad ×3) and 6 dampings (N·s/m ×3, N·m·s/rad ×3)."""
     k = np.asarray(stiffness, dtype=float).reshape(-1)
     d = np.asarray(damping, dtype=float).reshape(-1)

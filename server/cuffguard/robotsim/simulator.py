@@ -30,7 +30,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from cuffguard.biomech import robot_angles as ra
-from cuffguard.robotsim import iiwa
+from cuffguard.robotsim import ik_batch, iiwa
 from cuffguard.robotsim.config import Coupling, SimConfig, brace_geometry
 from cuffguard.robotsim.impedance import SetpointTracker, check_gains, impedance_torque, null_projector
 from cuffguard.robotsim.patient import IntentSource, Muscles, build_arm
@@ -77,6 +77,16 @@ def _pose7(pose: pin.SE3) -> NDArray:
     return np.concatenate([pose.translation, quat])
 
 
+def _start_ik(robot: iiwa.IiwaModel, tool: iiwa.Tool, target: pin.SE3) -> tuple[NDArray, float]:
+    """Start configuration: the multi-start IK of :mod:`ik_batch` (widest joint-limit margin among the
+    converged starts), polished by :func:`iiwa.solve_ik`. Returns (q, pose error norm)."""
+    qs, pos_err, rot_err = ik_batch.solve(target.rotation[None], target.translation[None], tool, n_seeds=16)
+    good = (pos_err[0] < 1e-3) & (rot_err[0] < 1e-3)
+    margins = np.min(iiwa.Q_LIMIT - np.abs(qs[0]), axis=1)
+    k = int(np.argmax(np.where(good, margins, -np.inf))) if good.any() else int(np.argmin(pos_err[0] + rot_err[0]))
+    return iiwa.solve_ik(robot, target, qs[0, k])
+
+
 class Simulator:
     """Robot and arm as one pinocchio model (robot joints 0–6, arm joints 7–9), so each 1 ms step
     costs one Jacobian pass, one gravity pass (controller's view) and one ABA."""
@@ -98,8 +108,7 @@ class Simulator:
         self._last_hb = -np.inf
         start = np.asarray(c.start_angles, dtype=float)
         self.target = self._brace_target(start)
-        q0 = np.array([0.0, 0.6, 0.0, -1.2, 0.0, 0.8, 0.0])
-        q_robot, err = iiwa.solve_ik(robot, self.target, q0)
+        q_robot, err = _start_ik(robot, c.tool, self.target)
         if err > 1e-3:
             raise ValueError(f"start pose {np.degrees(start).round(1).tolist()}° is not reachable (IK error {err:.3g})")
         self.tracker.update(start, follow=False)
@@ -235,6 +244,7 @@ class Simulator:
         grav = pin.computeGeneralizedGravity(self.ctrl_model, self.ctrl_data, q)
         if self._k_step % OUTER == 1:  # outer loop at 200 Hz: setpoint, null space, patient
             if self.mode == "impedance" and self.tracker.update(self.brace_angles(), follow=True):
+                assert self.tracker.theta_d is not None  # update() always sets it
                 self.target = self._brace_target(self.tracker.theta_d)
             self._null = null_projector(jac, c.nullspace.damping_lambda)
             self._jac = jac
@@ -242,7 +252,7 @@ class Simulator:
             self._near_soft = bool((q_abs - (c.nullspace.soft_limit - _GUARD_RAD)).max() > 0.0)
             self._near_hard = bool((q_abs - (iiwa.Q_LIMIT - _GUARD_RAD)).max() > 0.0)
             if self.muscles is not None:
-                intent = self.intent.at(self.t - c.patient.reaction_delay_s) if self.intent is not None else None
+                intent = self.intent.at(self.t - self.muscles.p.reaction_delay_s) if self.intent is not None else None
                 if intent is not None:  # intents are model coordinates; the patient's joints thorax angles
                     intent = ra.model_q_to_thorax_angles(intent)
                 self._tau_m = self.muscles.torque(q[7:], v[7:], grav[7:], intent)

@@ -164,6 +164,17 @@ class CameraStage:
             return None
         return {k: float(v) for k, v in self.latest.camera_fields().items()}
 
+    def summary(self) -> dict:
+        """The torque level at the end of a session (the newest usable frame's values, frame counts,
+        the calibration used): it kept running through pauses, when no samples were stored."""
+        out: dict = {"frames_used": self.stream.frames_used, "frames_skipped": self.skipped,
+                     "camera_t_s": None if self.latest is None else round(self.latest.t_s, 4)}
+        if self.latest is not None:
+            out.update({k: float(v) for k, v in self.latest.camera_fields().items()})
+        if self.calibration is not None:
+            out["calibration"] = self.calibration.to_json()
+        return out
+
     def take_gaps(self) -> list[tuple[float, float]]:
         gaps, self.gaps = self.gaps, []
         return gaps

@@ -408,6 +408,8 @@ class SessionRunner:
         self.state, self.end_reason = state, reason
         result = self.pipe.result(reason)
         result["bad_inputs"] = self.bad_inputs
+        if self.camera is not None:
+            result["camera"] = self.camera.summary()  # the torque level at the end, pauses included
         self._event("end", {"state": state, "end_reason": reason})
         self._flush()
         self.sessions.update(self.session_id, state=state, ended_at=time.time(), result=result,

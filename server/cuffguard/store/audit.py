@@ -46,7 +46,8 @@ class AuditRepository:
               until: float | None = None, action: str | None = None, allowed: bool | None = None,
               limit: int = 1000) -> list[AuditEntry]:
         """Entries matching every given filter, newest first (at most ``limit``, capped at 10 000)."""
-        where, params = [], []
+        where: list[str] = []
+        params: list[object] = []
         for column, value in (("user_id", user_id), ("patient_id", patient_id), ("action", action)):
             if value is not None:
                 where.append(f"{column} = ?")

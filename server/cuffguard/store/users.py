@@ -97,7 +97,8 @@ class UserRepository:
                 user_id = cur.lastrowid
         except sqlite3.IntegrityError:
             raise DuplicateEmailError(f"a user with email {email} already exists") from None
-        user = self.get(int(user_id))
+        assert user_id is not None  # sqlite3 sets lastrowid after every successful INSERT
+        user = self.get(user_id)
         assert user is not None
         return user
 

@@ -29,6 +29,8 @@ PRESETS: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]
 _BONE, _ROBOT, _BRACE, _FORCE = (225, 205, 175), (235, 120, 30), (70, 110, 200), (230, 40, 200)
 _TRAIL = (30, 160, 200)
 TRAIL_SECONDS = 10.0
+#: The trail and the muscle lines are refreshed every SLOW_EVERY frames (10 Hz at 30 Hz).
+SLOW_EVERY = 3
 _EMPTY_SEGMENT = np.zeros((1, 2, 3))
 #: Hand mesh axes in H: width along H's y, thickness along z, length along x (the forearm direction).
 _HAND_AXES = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
@@ -50,7 +52,8 @@ class ClientScene:
         self._boards: dict[int, Mapping[str, Any]] = {}
         self._n_layers = 1
         self._session_layer = 0
-        self._trail = sg.Trail(int(TRAIL_SECONDS * 30))
+        self._trail = sg.Trail(int(TRAIL_SECONDS * 30 / SLOW_EVERY))
+        self._frames = -1
         self.frames_applied = 0
         first = source.latest_frame() or {}
         self.geom = scene_geometry_from(source.geometry(), first.get("mode"))
@@ -181,7 +184,7 @@ class ClientScene:
                 dirty_grid = True
             if frame is not None and (new_frame or dirty_pose):
                 self._frame_seq = frame.get("seq")
-                self._apply_pose(frame, cache)
+                self._apply_pose(frame, cache, force=dirty_pose)
                 self._update_layer(frame)
             if dirty_grid or (frame is not None and self._layer_changed(frame)):
                 self._apply_grid()
@@ -237,7 +240,7 @@ class ClientScene:
             cache[key] = posed
         return posed
 
-    def _apply_pose(self, frame: Mapping[str, Any], cache: dict | None = None) -> None:
+    def _apply_pose(self, frame: Mapping[str, Any], cache: dict | None = None, force: bool = False) -> None:
         pose = np.asarray(frame.get("pose_rad") or (0.0, 0.0, 0.0), dtype=float)
         if pose.shape != (3,) or not np.all(np.isfinite(pose)):
             return
@@ -246,7 +249,10 @@ class ClientScene:
         self._last_pose = pose
         if moved:
             self.humerus_frame.wxyz = posed.arm_wxyz
-        self._apply_trail(posed.arm)
+        self._frames += 1
+        slow = force or self._frames % SLOW_EVERY == 0 or self.review is not None  # trail, muscles: 10 Hz
+        if slow:
+            self._apply_trail(posed.arm)
         if posed.arrow is not None:
             self.force.points = posed.arrow.astype(np.float32)
         self._show(self.force, posed.arrow is not None)
@@ -257,7 +263,8 @@ class ClientScene:
             if show and (moved or frame.get("joints_rad") is not None):
                 self.robot.batched_wxyzs = posed.robot_wxyz
                 self.robot.batched_positions = posed.robot_centres
-        self._apply_muscles(frame, pose)
+        if slow:
+            self._apply_muscles(frame, pose)
         now = time.monotonic()
         if now - self._status_t >= 0.5:  # text at 2 Hz is plenty
             self._status_t = now

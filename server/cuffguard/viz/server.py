@@ -8,7 +8,8 @@ upstream WebSocket URL (``ws://127.0.0.1:<port>/?cg_ticket=<token>``). When vise
 consumes it (valid once, for ``TICKET_TTL_S``) and builds that client's scene. A connection without a
 valid ticket — e.g. a local process talking to the port directly — gets an empty scene and a notice.
 
-Updates: a thread of its own (not the session pipeline's, not the asyncio loop) ticks at ≤ ``rate_hz``,
+Updates: a thread of its own (not the session pipeline's, not the asyncio loop) ticks at ≤ ``rate_hz``
+(and slower when a tick's work would exceed ``CPU_BUDGET`` of a core, e.g. with many viewers),
 asks each client's source for its newest frame and sends, in one ``client.atomic()`` batch, only what
 changed (pose every new frame, the grid when ``board_seq`` or the shown layer changes). With no clients
 it waits on an event: idle views cost nothing.
@@ -38,6 +39,8 @@ from cuffguard.viz.source import FrameSource
 log = logging.getLogger(__name__)
 TICKET_TTL_S = 30.0
 TICKET_PARAM = "cg_ticket"
+#: Share of one core the update thread may use; beyond it the update rate drops below ``rate_hz``.
+CPU_BUDGET = 0.25
 
 
 @dataclass
@@ -56,6 +59,8 @@ class TickStats:
     updates: int = 0
     busy_s: float = 0.0
     tick_ms: deque = field(default_factory=lambda: deque(maxlen=20_000))
+    #: CPU time of the update thread per such tick [ms] (robust to a busy machine, unlike wall time).
+    tick_cpu_ms: deque = field(default_factory=lambda: deque(maxlen=20_000))
 
 
 class VizServer:
@@ -197,13 +202,16 @@ class VizServer:
                 self._wake.clear()
                 next_t = time.monotonic()
                 continue
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.thread_time()
             sent = self.tick(scenes)
             elapsed = time.perf_counter() - start
             self.stats.busy_s += elapsed
             if sent:
                 self.stats.tick_ms.append(elapsed * 1e3)
-            next_t += period
+                self.stats.tick_cpu_ms.append((time.thread_time() - cpu) * 1e3)
+            # CPU budget: the view may use at most CPU_BUDGET of a core (it shares the GIL with the
+            # session pipelines), so many viewers lower the frame rate instead of slowing sessions.
+            next_t += max(period, elapsed / CPU_BUDGET)
             delay = next_t - time.monotonic()
             if delay < 0:
                 next_t = time.monotonic()

@@ -44,8 +44,17 @@ export class LiveModel {
 
   close(): void { this.socket?.close(); }
 
+  private offlineSince: number | null = null;
+
+  /** How long the device has been reported offline without a break [ms] (0 when online). */
+  offlineFor(): number {
+    return this.offlineSince === null ? 0 : performance.now() - this.offlineSince;
+  }
+
   private onMessage(m: LiveMessage): void {
     if (m.type === "session_frame") {
+      if (m.device_online) this.offlineSince = null;
+      else this.offlineSince ??= performance.now();
       if (this.frame.put(m, m.seq)) this.append(m);
     } else if (m.type === "board") {
       this.boardMsg.put(m);

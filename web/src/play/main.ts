@@ -124,6 +124,8 @@ function hud(f: PlayFrame): void {
       : "Move your arm to steer · stay in purple, avoid red, catch green";
 }
 
+let offlineSince: number | null = null;
+
 function states(f: PlayFrame | null, now: number): void {
   if (ended) {
     rating.hide();
@@ -131,11 +133,14 @@ function states(f: PlayFrame | null, now: number): void {
     return;
   }
   if (!f) return;
+  // A device that stutters for a moment should not flash "Paused": only after a second away.
+  offlineSince = f.device_online || f.mode === "laptop" ? null : offlineSince ?? now;
+  const away = offlineSince !== null && now - offlineSince > 1000;
   if (f.rating_due && now - ratedAt > 3000) rating.show();
   else if (!f.rating_due && rating.open) rating.hide();
   if (["completed", "stopped", "safety_stop", "interrupted"].includes(f.state)) {
     show("Well done!", `The game is over. Your score: ${f.score.toFixed(0)}. You can close this tab.`);
-  } else if (!f.device_online && f.mode !== "laptop") {
+  } else if (away || (f.state === "paused" && !f.device_online && f.mode !== "laptop")) {
     show("Paused", "Waiting for the device to reconnect…");
   } else if (f.state === "paused") {
     show("Paused", "Your therapist paused the game. It will go on shortly.");

@@ -44,7 +44,11 @@ async def live(websocket: WebSocket, device_id: str, hub: WsHubDep) -> None:
     period = 1.0 / websocket.app.state.settings.ws_rate_hz
     loop = asyncio.get_running_loop()
     fresh = asyncio.Event()
-    remove = hub.listen(device_id, lambda: loop.call_soon_threadsafe(fresh.set))
+
+    def wake() -> None:  # on a Zenoh thread: hand over to the event loop
+        loop.call_soon_threadsafe(fresh.set)
+
+    remove = hub.listen(device_id, wake)
     last: tuple | None = None
     receiver = asyncio.create_task(_drain(websocket))
     try:

@@ -12,12 +12,13 @@ import { Plot, type SeriesDef } from "../components/plot";
 import { eventText, LiveModel, topOf } from "../live-model";
 import { PatientLink } from "./patient-link";
 
-function Controls({ id, state, onError }: { id: number; state: string; onError: (e: string | null) => void }) {
+function Controls({ id, state, onError, onState }: { id: number; state: string; onError: (e: string | null) => void;
+                                                   onState: (s: Session["state"]) => void }) {
   const pending = useSignal<string | null>(null);
   const act = (what: string) => async () => {
     pending.value = what;
     onError(null);
-    try { await api.post(`/sessions/${id}/${what}`); } catch (e) {
+    try { onState((await api.post<Session>(`/sessions/${id}/${what}`)).state); } catch (e) {
       onError(e instanceof ApiError ? `${what}: ${e.message}` : String(e));
     } finally { pending.value = null; }
   };
@@ -74,18 +75,23 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
   const model = useMemo(() => new LiveModel(session.id, groups, session.targets), [session.id]);
   const snap = useSignal<SessionFrame | null>(null);
   const actionError = useSignal<string | null>(null);
+  // The state a control answered, until a newer frame arrives (a paused session may send no frames).
+  const answered = useSignal<{ state: Session["state"]; seq: number } | null>(null);
   useEffect(() => {
     model.start(session.state !== "created");
     const timer = setInterval(() => {
       const f = model.frame.get();
       if (f !== snap.value) snap.value = f;
-      if (f && ENDED.has(f.state as Session["state"])) { clearInterval(timer); setTimeout(onEnded, 300); }
+      const a = answered.value;
+      if (a && f && f.seq > a.seq + 1) answered.value = null;
+      const st = answered.value?.state ?? f?.state;
+      if (st && ENDED.has(st)) { clearInterval(timer); setTimeout(onEnded, 300); }
     }, 100);
     return () => { clearInterval(timer); model.close(); };
   }, [model]);
 
   const f = snap.value;
-  const state = f?.state ?? session.state;
+  const state = answered.value?.state ?? f?.state ?? session.state;
   const series: SeriesDef[] = groups.flatMap((g, i) => [
     { label: label(g), color: SERIES[i % SERIES.length]! },
     { label: `${label(g)} target`, color: SERIES[i % SERIES.length]!, dash: [6, 4], width: 1.5 },
@@ -99,7 +105,7 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           <strong>Safety stop:</strong> {safety}
         </div>
       )}
-      {f && !f.device_online && state !== "created" && (
+      {f && !f.device_online && (state === "paused" || model.offlineFor() > 1000) && (
         <div class="device-alert" role="alert">Device {session.device_id} is not sending: the session pauses
           while it is away; press Resume once it is back online.</div>
       )}
@@ -107,7 +113,8 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
         <aside class="card side" aria-labelledby="session-h">
           <h1 id="session-h" class="card-title">Session #{session.id} · <span class={`state state-${state}`}>{label(state)}</span></h1>
           <Facts s={session} f={f} patient={patient} />
-          <Controls id={session.id} state={state} onError={(e) => (actionError.value = e)} />
+          <Controls id={session.id} state={state} onError={(e) => (actionError.value = e)}
+                    onState={(st) => (answered.value = { state: st, seq: model.frame.get()?.seq ?? -1 })} />
           {actionError.value && <p class="error" role="alert">{actionError.value}</p>}
           {model.error.value && <p class="error" role="alert">{model.error.value}</p>}
           <p class="muted small" role="status">Live: {model.status.value}</p>
