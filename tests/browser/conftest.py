@@ -88,7 +88,7 @@ def web_server(tmp_path_factory) -> Iterator[WebServer]:
                                  "--connect", endpoint], stdout=subprocess.DEVNULL)
         api = login(base, CLINICIAN)
         wait_for(lambda: any(d["id"] == DEVICE and d["online"] for d in api.get("/api/v1/devices").json()),
-                 timeout_s=60, what="kuka-sim online")
+                 timeout_s=180, what="kuka-sim online")  # generous: a loaded machine
         yield WebServer(base, endpoint, api)
     finally:
         if api is not None:

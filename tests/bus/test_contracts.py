@@ -119,7 +119,7 @@ def _split_union(ts_type: str) -> set[str]:
     """Split a TypeScript union at its top level only (not inside (), {} or <>)."""
     parts, depth, cur = set(), 0, ""
     for ch in ts_type:
-        depth += ch in "({<" and 1 or (ch in ")}>" and -1 or 0)
+        depth += 1 if ch in "({<" else -1 if ch in ")}>" else 0
         if ch == "|" and depth == 0:
             parts.add(cur.strip())
             cur = ""

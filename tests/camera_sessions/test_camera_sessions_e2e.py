@@ -201,7 +201,8 @@ def test_camera_session_end_to_end(clinic):
     assert any(e["kind"] == "camera_gap" for e in events) or any(e["kind"] == "pause" for e in events)
     start = next(e for e in events if e["kind"] == "start")
     assert start["detail"]["camera"]["tmax_nm"] == 40.0 and start["detail"]["camera"]["F"] == 0.0146
-    assert sum(e["kind"] == "rating" for e in events) == 2
+    ratings = [e for e in events if e["kind"] == "rating"]
+    assert len(ratings) == 2 and all(e["detail"]["ce"] is not None for e in ratings)
     # F/R from the ratings → fr_fit calibration, which the patient's next camera session uses
     r = _api(clinic, "POST", f"/patients/{pid}/calibrations/fr-fit", json={"session_ids": [sid]})
     assert r.status_code == 201, r.text

@@ -97,3 +97,17 @@ def test_resolve_calibration(db):
         with pytest.raises(ValueError, match="not an F/R fit of patient 1"):
             resolve_calibration(db, p1, bad)
     assert math.isfinite(cal.R)
+
+
+def test_device_hub_shows_skeleton_angles():
+    from cuffguard.session.device_hub import DeviceState, Received
+    from cuffguard.session.device_setup import device_state_payload
+
+    syn = pointing_protocol(1.0, 30.0)
+    msg = next(_messages(syn.recording.t, syn.recording.joints))
+    payload = device_state_payload(DeviceState("cam", "skeleton", "camera", True, True, Received(msg, 0.0), 0.0))
+    assert payload["angles_rad"] is not None and len(payload["angles_rad"]) == 3
+    lost = codec.new(Skeleton, seq=1, t_ns=msg.t_ns + 1, joints=list(msg.joints),
+                     positions=np.full((len(msg.joints), 3), np.nan), confidence=np.zeros(len(msg.joints), np.float32))
+    payload = device_state_payload(DeviceState("cam", "skeleton", "camera", True, True, Received(lost, 0.0), 0.0))
+    assert payload["angles_rad"] is None  # a lost frame shows no angles, not the previous ones

@@ -45,6 +45,19 @@ def test_ratio_mode_allows_only_poses_that_bring_both_in_together() -> None:
     assert out.mode == "ratio" and out.allowed[0, 0].tolist() == [True, False, False]
 
 
+def test_exit_guard_keeps_the_final_approach_off_hot_poses() -> None:
+    # Both need 0.01 and both poses bring them in together, but at the second one the first group to
+    # arrive would gain 0.03 while the player leaves (3 s guard): only the slow pose stays allowed.
+    g = _one_layer([0.001, 0.01])
+    levels = {"infraspinatus": 0.19, "supraspinatus": 0.19}
+    valid = np.ones(g.shape, dtype=bool)
+    out = predictive_balance({"infraspinatus": g, "supraspinatus": g}, levels, TARGETS, valid, CFG, sample_time_s=0.0)
+    assert out.mode == "ratio" and out.allowed[0, 0].tolist() == [True, False]
+    loose = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, exit_guard=False)
+    out = predictive_balance({"infraspinatus": g, "supraspinatus": g}, levels, TARGETS, valid, loose, sample_time_s=0.0)
+    assert out.allowed[0, 0].tolist() == [True, True]
+
+
 def test_one_group_done_rests_it_robustly() -> None:
     g_i = _one_layer([0.01, 0.01, 0.01])
     g_s = _one_layer([-0.0001, 0.0001, 0.005])

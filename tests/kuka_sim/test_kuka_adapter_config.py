@@ -6,13 +6,23 @@ import numpy as np
 import pytest
 
 from cuffguard.adapters.kuka_sim import KukaSimConfig
+from cuffguard.robotsim.config import PLACEMENTS, SimConfig
 
 
-def test_defaults_face_the_robot_with_upright_gravity() -> None:
-    sim = KukaSimConfig(id="k").sim_config()
-    np.testing.assert_allclose(sim.gravity_base, [0, 0, -9.81])
-    np.testing.assert_allclose(sim.shoulder_pos, [0.7, -0.55, 0.35])
+def test_defaults_are_the_simulators_default_placement() -> None:
+    sim, default = KukaSimConfig(id="k").sim_config(), SimConfig()
+    np.testing.assert_allclose(sim.gravity_base, default.gravity_base, atol=1e-9)
+    np.testing.assert_allclose(sim.shoulder_pos, default.shoulder_pos, atol=1e-9)
+    np.testing.assert_allclose(sim.shoulder_rot, default.shoulder_rot, atol=1e-9)
     assert KukaSimConfig(id="k").rate_hz == 200.0
+
+
+def test_the_earlier_facing_placement_is_still_available() -> None:
+    facing = PLACEMENTS["facing"]
+    sim = KukaSimConfig(id="k", shoulder_pos="0.7,-0.55,0.35", shoulder_yaw_deg=0.0, mount_rpy_deg="0,0,0").sim_config()
+    np.testing.assert_allclose(sim.gravity_base, [0, 0, -9.81], atol=1e-12)
+    np.testing.assert_allclose(sim.shoulder_pos, facing.shoulder_pos)
+    np.testing.assert_allclose(sim.shoulder_rot, facing.arrays()[0], atol=1e-12)
 
 
 def test_tilted_mount_turns_gravity_in_the_base() -> None:
@@ -21,7 +31,7 @@ def test_tilted_mount_turns_gravity_in_the_base() -> None:
 
 
 def test_yawed_patient_rotates_the_shoulder_frame() -> None:
-    rot = np.asarray(KukaSimConfig(id="k", shoulder_yaw_deg=90.0).sim_config().shoulder_rot)
+    rot = np.asarray(KukaSimConfig(id="k", shoulder_yaw_deg=90.0, mount_rpy_deg="0,0,0").sim_config().shoulder_rot)
     np.testing.assert_allclose(rot[:, 0], [0, -1, 0], atol=1e-12)  # anterior now along −y of the base
     np.testing.assert_allclose(rot[:, 1], [0, 0, 1], atol=1e-12)
 

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 
 from cuffguard.biomech import robot_angles as ra
-from cuffguard.robotsim import ik_batch, iiwa, placement
+from cuffguard.robotsim import iiwa, ik_batch, ik_srs, placement
 from cuffguard.robotsim.config import PLACEMENTS, SimConfig
 from cuffguard.robotsim.reach import reachability, thesis_test_poses
 
@@ -34,6 +34,18 @@ def test_batched_kinematics_match_pinocchio() -> None:
     assert pe[0, k] < 1e-4 and re[0, k] < 1e-4
     err = pin.log6(iiwa.frame_pose(robot, qs[0, k], robot.brace).actInv(target)).vector
     assert np.linalg.norm(err) < 2e-4
+
+
+def test_closed_form_ik_recovers_poses_exactly() -> None:
+    tool = iiwa.Tool()
+    q = np.random.default_rng(4).uniform(-0.9, 0.9, size=(5, 1)) * iiwa.Q_LIMIT
+    rot, pos, _, _ = ik_batch.forward(q, ik_batch.brace_in_link7(tool))
+    cand = ik_srs.brace_ik(rot, pos, tool, n_swivel=36)  # (5, 288, 7)
+    r2, p2, _, _ = ik_batch.forward(cand.reshape(-1, 7), ik_batch.brace_in_link7(tool))
+    np.testing.assert_allclose(p2, np.repeat(pos, cand.shape[1], axis=0), atol=1e-9)
+    np.testing.assert_allclose(r2, np.repeat(rot, cand.shape[1], axis=0), atol=1e-9)
+    out_of_reach = ik_srs.brace_ik(rot[:1], pos[:1] + np.array([[3.0, 0.0, 0.0]]), tool)
+    assert np.isnan(out_of_reach).all()
 
 
 def test_server_default_set_up_is_the_simulators() -> None:

@@ -191,3 +191,17 @@ def test_bad_commands_are_value_errors() -> None:
         sim.command("set_rom", rom=np.array([[1.0, 0.0]] * 3))
     with pytest.raises(ValueError, match="not reachable"):
         Simulator(SimConfig(patient=None, shoulder_pos=(3.0, 0.0, 0.0)))
+
+
+def test_commanded_compliant_hold_is_immediate_and_resume_needs_a_heartbeat() -> None:
+    sim = Simulator(SimConfig(), intent=WanderBot(seed=2))
+    sim.command("heartbeat")
+    sim.run_until(0.1)
+    sim.command("compliant_hold")
+    assert sim.mode == "compliant_hold" and "commanded" in sim.snapshot().note
+    sim.run_until(0.5)  # no heartbeat since 0.1 s: resume is refused until one arrives
+    sim.command("resume")
+    assert sim.mode == "compliant_hold"
+    sim.command("heartbeat")
+    sim.command("resume")
+    assert sim.mode == "impedance"

@@ -43,3 +43,24 @@ def test_measured_angles_pass_through_and_others_give_none() -> None:
 def test_bad_set_ups_are_refused(bad: dict) -> None:
     with pytest.raises(ValueError):
         robot_setup(bad)
+
+
+def _device(setup: str):
+    from cuffguard.session.device_hub import DeviceState
+
+    return DeviceState("kuka-1", "robot", "kuka-sim", True, True, None, None, setup)
+
+
+def test_the_set_up_a_device_reports_is_used_and_a_malformed_one_ignored() -> None:
+    import json
+
+    from cuffguard.session.device_setup import reported_setup
+
+    setup = robot_setup({"shoulder_pos": [0.7, -0.4, 0.3]}, humerus_m=0.29)
+    reported = reported_setup(_device(json.dumps(setup_json(setup))))
+    assert robot_setup(reported) == setup
+    assert reported_setup(_device("")) == {} and reported_setup(None) == {}
+    assert reported_setup(_device("[1, 2]")) == {}
+    assert reported_setup(_device('{"shoulder_pos": [1, 2]}')) == {}  # wrong shape: refused, not guessed
+    assert reported_setup(_device('{"bogus": 1}')) == {}
+    assert reported_setup(_device("{not json")) == {}

@@ -31,6 +31,8 @@ export interface DeviceInfo {
   kind: "angles" | "skeleton" | "robot";
   adapter: string;
   rate_hz: number;
+  /** the device's set-up as JSON object text (robots: brace geometry, SI units); empty = none */
+  setup?: string;
   v: 1;
   seq: number;
   t_ns: number;
@@ -49,7 +51,7 @@ export interface PoseIntent {
 /** schema: robot_cmd */
 export interface RobotCmd {
   type: "robot_cmd";
-  command: "heartbeat" | "set_impedance" | "hold" | "compliant" | "resume" | "set_rom";
+  command: "heartbeat" | "set_impedance" | "hold" | "compliant" | "compliant_hold" | "resume" | "set_rom";
   stiffness?: Uint8Array | null;
   damping?: Uint8Array | null;
   rom?: Uint8Array | null;

@@ -13,17 +13,20 @@ starts in compliant hold) — ``make run``'s demo device runs without it.
 from __future__ import annotations
 
 import collections
+import json
 import time
 from dataclasses import dataclass, field
 
+import msgspec
 import numpy as np
 
 from cuffguard.adapters.base import Adapter, AdapterConfig, register
 from cuffguard.bus import codec
-from cuffguard.bus.messages import PoseIntent, RobotCmd, RobotState
+from cuffguard.bus.messages import DeviceInfo, PoseIntent, RobotCmd, RobotState
 from cuffguard.robotsim import bot, script
+from cuffguard.robotsim.config import DEFAULT_PLACEMENT, PLACEMENTS, Placement
 from cuffguard.robotsim.patient import IntentSource, LatestIntent
-from cuffguard.robotsim.simulator import SimConfig, Simulator
+from cuffguard.robotsim.simulator import SimConfig, Simulator, brace_geometry
 
 #: Never simulate more than this per tick: a stalled process catches up slowly instead of freezing.
 MAX_CATCH_UP_S = 0.05
@@ -39,12 +42,7 @@ def _vector(text: str, n: int, name: str) -> tuple[float, ...]:
     return values
 
 
-def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    cr, sr, cp, sp, cy, sy = np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch), np.cos(yaw), np.sin(yaw)
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1.0]])
-    ry = np.array([[cp, 0, sp], [0, 1.0, 0], [-sp, 0, cp]])
-    rx = np.array([[1.0, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    return rz @ ry @ rx
+_DEFAULT = PLACEMENTS[DEFAULT_PLACEMENT]
 
 
 @dataclass(frozen=True)
@@ -56,11 +54,11 @@ class KukaSimConfig(AdapterConfig):
         "help": "start in compliant hold until the first heartbeat (default: run unsupervised until one arrives)"})
     stiffness_trans: float = field(default=300.0, metadata={"help": "translational stiffness [N/m]"})
     stiffness_rot: float = field(default=10.0, metadata={"help": "rotational stiffness [N·m/rad]"})
-    shoulder_pos: str = field(default="0.70,-0.55,0.35", metadata={
-        "help": "patient's right GH centre in the robot base, x,y,z [m]"})
-    shoulder_yaw_deg: float = field(default=0.0, metadata={
+    shoulder_pos: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.shoulder_pos), metadata={
+        "help": "patient's right GH centre in the robot base, x,y,z [m] (default: the searched placement)"})
+    shoulder_yaw_deg: float = field(default=_DEFAULT.patient_yaw_deg, metadata={
         "help": "patient's turn about the vertical from facing the robot [deg]"})
-    mount_rpy_deg: str = field(default="0,0,0", metadata={
+    mount_rpy_deg: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.mount_rpy_deg), metadata={
         "help": "robot base orientation in the room, roll,pitch,yaw [deg] (sets gravity in the base)"})
 
     def __post_init__(self) -> None:
@@ -73,16 +71,12 @@ class KukaSimConfig(AdapterConfig):
         _vector(self.mount_rpy_deg, 3, "mount_rpy_deg")
 
     def sim_config(self) -> SimConfig:
-        base = SimConfig()
-        yaw = np.radians(self.shoulder_yaw_deg)
-        rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1.0]])
-        rot = rz @ np.asarray(base.shoulder_rot)
-        mount = _rpy(*np.radians(_vector(self.mount_rpy_deg, 3, "mount_rpy_deg")))
-        gravity = mount.T @ np.array([0.0, 0.0, -9.81])
+        place = Placement(_vector(self.shoulder_pos, 3, "shoulder_pos"), self.shoulder_yaw_deg,
+                          _vector(self.mount_rpy_deg, 3, "mount_rpy_deg"))
+        rot, pos, gravity = place.arrays()
         k = (self.stiffness_trans,) * 3 + (self.stiffness_rot,) * 3
         return SimConfig(seed=self.seed, require_heartbeat=self.require_heartbeat, stiffness=k,
-                         shoulder_pos=_vector(self.shoulder_pos, 3, "shoulder_pos"),
-                         shoulder_rot=tuple(map(tuple, rot)), gravity_base=tuple(gravity))
+                         shoulder_pos=tuple(pos), shoulder_rot=tuple(map(tuple, rot)), gravity_base=tuple(gravity))
 
 
 @register
@@ -113,6 +107,14 @@ class KukaSimAdapter(Adapter):
         self._cmd_note = ""
         self.subscribe("robot_cmd", RobotCmd, self._on_cmd)
         self.publisher("robot_state")
+
+    def info(self) -> DeviceInfo:
+        """Say where this simulated patient sits (the brace geometry of the simulator's set-up), so the
+        server converts flange poses with the same geometry the simulator uses."""
+        from cuffguard.session.device_setup import setup_json
+
+        geometry = brace_geometry(self.sim.cfg)
+        return msgspec.structs.replace(super().info(), setup=json.dumps(setup_json(geometry)))
 
     # Zenoh callbacks run on Zenoh threads: only decode and queue here (deque appends are atomic).
     def _on_cmd(self, cmd: RobotCmd) -> None:

@@ -33,10 +33,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _reach() -> dict:
-    """Fraction of the 125 thesis range-of-motion poses the default set-up reaches (robotsim.reach)."""
+    """Fraction of the 125 thesis range-of-motion poses the default set-up reaches (robotsim.reach: closed-form
+    IK over all branches and 5° swivel steps, 5° joint-limit margin, no link through the patient, 100 N)."""
     from collections import Counter
 
-    from cuffguard.robotsim.config import SimConfig
+    from cuffguard.robotsim.config import DEFAULT_PLACEMENT, SimConfig
     from cuffguard.robotsim.reach import FORCE_MARGIN_N, reachability, thesis_test_poses
 
     cfg = SimConfig()
@@ -45,7 +46,8 @@ def _reach() -> dict:
                        gravity_base=cfg.gravity_base)
     why = Counter(r for r in rep.reason if r)
     return {"reachable_fraction": round(rep.fraction, 4), "reach_poses": len(poses),
-            "reach_force_margin_n": FORCE_MARGIN_N, "unreachable_ik": why.get("ik", 0),
+            "reach_force_margin_n": FORCE_MARGIN_N, "reach_placement": DEFAULT_PLACEMENT,
+            "unreachable_ik": why.get("ik", 0), "unreachable_collision": why.get("collision", 0),
             "unreachable_torque": why.get("torque", 0)}
 
 

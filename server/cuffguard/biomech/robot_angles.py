@@ -53,6 +53,7 @@ _SE_SINGULAR = 1e-9
 #: front of the robot base, 0.55 m to the robot's right (−y_B) and 0.35 m above its mounting plane.
 DEFAULT_SHOULDER_ROT = ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 1.0, 0.0))
 DEFAULT_SHOULDER_POS = (0.70, -0.55, 0.35)
+DEFAULT_GRAVITY_BASE = (0.0, 0.0, -9.81)
 
 
 def rot_x(a: float) -> NDArray[np.float64]:
@@ -118,7 +119,7 @@ class BraceGeometry:
     sensor_in_flange_pos: tuple = (0.0, 0.0, 0.0333)
     brace_mass_kg: float = 0.6
     brace_com_in_sensor: tuple = (0.0, 0.0, 0.015)
-    gravity_base: tuple = (0.0, 0.0, -9.81)
+    gravity_base: tuple = DEFAULT_GRAVITY_BASE
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:

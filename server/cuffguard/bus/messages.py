@@ -98,12 +98,16 @@ class RobotState(Message, tag="robot_state"):
     }
 
 
-RobotCommand = Literal["heartbeat", "set_impedance", "hold", "compliant", "resume", "set_rom"]
+RobotCommand = Literal["heartbeat", "set_impedance", "hold", "compliant", "compliant_hold", "resume", "set_rom"]
 
 
 class RobotCmd(Message, tag="robot_cmd"):
-    """A command to a robot: ``set_impedance`` uses ``stiffness`` (N/m ×3, N·m/rad ×3) and ``damping``
-    (N·s/m ×3, N·m·s/rad ×3); ``set_rom`` uses ``rom`` = [[lo, hi] × (pe, se, ar)] [rad]."""
+    """A command to a robot.
+
+    ``compliant_hold`` holds the brace compliantly now (what the watchdog does when heartbeats stop; the
+    server sends it when a session pauses or ends); ``set_impedance`` uses ``stiffness`` (N/m ×3,
+    N·m/rad ×3) and ``damping`` (N·s/m ×3, N·m·s/rad ×3); ``set_rom`` uses ``rom`` = [[lo, hi] × (pe, se,
+    ar)] [rad]."""
 
     command: RobotCommand
     stiffness: bytes | None = None
@@ -127,6 +131,10 @@ class DeviceInfo(Message, tag="device_info"):
     kind: DeviceKind
     adapter: str
     rate_hz: float
+    #: The device's set-up as a JSON object text ("" = none): for robots the brace geometry fields of
+    #: :class:`cuffguard.biomech.robot_angles.BraceGeometry` (SI units) that place the patient's
+    #: shoulder in the robot base; the server uses them unless a session gives its own ``robot_setup``.
+    setup: str = ""
 
 
 #: key name (see :mod:`cuffguard.bus.keys`) -> message type travelling on it.

@@ -8,7 +8,12 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    until the second arrives and the game ends, so it overshoots by G_first·|T_n − T_m|, plus up to one
    fatigue sample of G. Allowed are the poses where this is ≤ max(margin, tol·z_m): a relative bound
    early (feedback has time to correct), an absolute one at the end. Resting poses are excluded so
-   the game always progresses (the thesis band also admits "both rest" poses).
+   the game always progresses (the thesis band also admits "both rest" poses). **Exit guard**
+   (``exit_guard``, on): in this band neither group may gain more than ``z_g + margin`` within
+   ``guard_s`` at its pessimistic rate, because whichever arrives first keeps fatiguing while the
+   player reacts and leaves the pose; without it the final approach could use poses loading a group
+   at ≈ 0.03/s, and on the issue-12 muscle level the extreme cases (0.80:0.15, 0.15:0.80) overshot
+   by up to 0.05 that way.
 2. **Guard (slow the leader near its target).** If no pose brings both in together, the group that
    needs less rests while the other catches up (``"catch_up"``; ``"rest_other"`` once it is done), and
    the catching-up group may not gain more than ``z + margin`` within ``guard_s`` seconds (a player's
@@ -55,7 +60,8 @@ class PredictiveConfig:
     """``tolerance`` relative ratio band, ``guard_s`` [s], ``margin`` tolerated overshoot [-],
     ``gain_smoothing`` weight of a new gain sample, ``gain_limits`` clip of the correction,
     ``robustness`` relative force error the guard and the rest test must survive (forces × (1 + it)),
-    ``min_cells`` smallest region worth offering (else widen), ``ratio_min_cells`` the same for the
+    ``min_cells`` smallest region worth offering (else widen), ``exit_guard`` the ratio band's speed
+    limit near the targets (module docstring, item 1), ``ratio_min_cells`` the same for the
     ratio band (raising it to 40 trades rare small ratio regions for fewer long trips; campaigns
     were mixed, so it stays equal), ``switch_hysteresis`` [-] see
     :func:`predictive_balance`."""
@@ -73,14 +79,12 @@ class PredictiveConfig:
     switch_hysteresis: float = 0.02
     correct_rates: bool = False
     largest_region: bool = True
-    reserve: float = 0.0
-    reserve_fraction: float = 0.0
+    exit_guard: bool = True
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
                 and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
-                and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1]
-                and self.reserve >= 0 and 0 <= self.reserve_fraction < 1):
+                and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1]):
             raise ValueError(f"invalid PredictiveConfig {self}")
 
 
@@ -135,18 +139,18 @@ def predictive_balance(
     p_n, p_m = pess[n], pess[m]
     base = BalancerConfig(largest_region=config.largest_region)
     keep = {"anchor": anchor, "anchor_min_cells": config.min_cells}
-    # Reserve: while n still needs much, m is planned to stop short of its target by
-    # min(reserve, reserve_fraction·z_n), so unplanned loading of m on transits eats the reserve
-    # instead of overshooting; the reserve shrinks to zero as n arrives.
-    z_m = z[m] - min(config.reserve, config.reserve_fraction * max(z[n], 0.0))
-    r = z[n] / z_m if z_m > 0 else float("inf")
+    r = z[n] / z[m] if z[m] > 0 else float("inf")
     tol, margin = config.tolerance, config.margin
-    overshoot = predicted_overshoot(g_n, g_m, z[n], z_m, sample_time_s) if z_m > 0 else None
+    overshoot = predicted_overshoot(g_n, g_m, z[n], z[m], sample_time_s) if z[m] > 0 else None
     for widened in range(config.max_widen + 1):
         if overshoot is not None:
             # Early on a relative bound (feedback has time to correct), at the end an absolute one.
-            bound = max(margin, tol * z_m)
+            bound = max(margin, tol * z[m])
             band = valid & (overshoot <= bound)
+            if config.exit_guard:
+                # Whichever group arrives first, the player still has to leave the pose (reaction and
+                # exit, guard_s): neither may then gain more than what it needs plus the margin.
+                band &= (p_n * config.guard_s <= z[n] + margin) & (p_m * config.guard_s <= z[m] + margin)
             if band.any():
                 values = 0.5 * (1.0 - overshoot / bound) + 0.5 * normalise(g_n, band)
                 out = finish(band, values, base, **keep, mode="ratio", needs=n, ratio=r, threshold=bound,

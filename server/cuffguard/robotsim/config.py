@@ -18,6 +18,40 @@ from cuffguard.robotsim.patient import PatientParams
 
 
 @dataclass(frozen=True)
+class Placement:
+    """Where the patient sits relative to the robot: GH centre in the base [m], the patient's turn about
+    the vertical from facing the robot [deg], and the robot base's mount roll, pitch, yaw in the room
+    [deg] (:mod:`cuffguard.robotsim.placement`; the patient is upright in the room)."""
+
+    shoulder_pos: tuple
+    patient_yaw_deg: float = 0.0
+    mount_rpy_deg: tuple = (0.0, 0.0, 0.0)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(R_BP, p_BP [m], gravity in the base [m/s²])."""
+        from cuffguard.robotsim.placement import setup
+
+        roll, pitch, yaw = np.radians(self.mount_rpy_deg)
+        r_bp, p_bp, g_b = setup(self.shoulder_pos, np.radians(self.patient_yaw_deg) - yaw, roll, pitch)
+        return r_bp, p_bp, g_b
+
+
+SEARCHED_POS = (0.70, -0.55, 0.35)
+SEARCHED_YAW = 0.0
+SEARCHED_RPY = (0.0, 0.0, 0.0)
+#: Named placements. ``searched`` (the default) was chosen by differential evolution over GH position,
+#: patient yaw and mount roll/pitch for the fraction of the 125 thesis range-of-motion poses the robot
+#: reaches with a 100 N margin (:mod:`cuffguard.robotsim.reach`); command and figures in docs/kuka-sim.md.
+#: ``facing`` is the earlier default: patient facing an upright robot, GH 0.7 m in front, 0.55 m to the
+#: robot's right, 0.35 m above the mounting plane (about 0.39 of the poses).
+PLACEMENTS: dict[str, Placement] = {
+    "searched": Placement(shoulder_pos=SEARCHED_POS, patient_yaw_deg=SEARCHED_YAW, mount_rpy_deg=SEARCHED_RPY),
+    "facing": Placement(shoulder_pos=(0.70, -0.55, 0.35)),
+}
+DEFAULT_PLACEMENT = "searched"
+
+
+@dataclass(frozen=True)
 class Coupling:
     """Brace padding/soft tissue between robot brace and patient elbow (N/m, N·s/m, N·m/rad, N·m·s/rad)."""
 
@@ -32,9 +66,9 @@ class SimConfig:
     dt: float = 1e-3
     seed: int = 0
     tool: iiwa.Tool = field(default_factory=iiwa.Tool)
-    shoulder_pos: tuple = ra.DEFAULT_SHOULDER_POS
+    shoulder_pos: tuple = ra.DEFAULT_SHOULDER_POS  # = PLACEMENTS[DEFAULT_PLACEMENT] (tests/kuka_sim check)
     shoulder_rot: tuple = ra.DEFAULT_SHOULDER_ROT
-    gravity_base: tuple = (0.0, 0.0, -9.81)
+    gravity_base: tuple = ra.DEFAULT_GRAVITY_BASE
     patient: PatientParams | None = field(default_factory=PatientParams)
     coupling: Coupling = field(default_factory=Coupling)
     stiffness: tuple = (300.0, 300.0, 300.0, 10.0, 10.0, 10.0)

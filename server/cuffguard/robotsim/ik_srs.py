@@ -39,7 +39,6 @@ def solve(rot_7: NDArray, wrist: NDArray, n_swivel: int = 36) -> NDArray:
     """Joint candidates (M, 8·n_swivel, 7) for link-7 rotations (M, 3, 3) and wrist centres (M, 3) [m];
     NaN rows where the wrist centre is out of the arm's reach."""
     rot_7, wrist = np.asarray(rot_7, float), np.asarray(wrist, float)
-    m = wrist.shape[0]
     sw = wrist - np.array([0.0, 0.0, D_BS])
     d = np.linalg.norm(sw, axis=1)
     cos4 = (d * d - D_SE ** 2 - D_EW ** 2) / (2.0 * D_SE * D_EW)
@@ -51,8 +50,8 @@ def solve(rot_7: NDArray, wrist: NDArray, n_swivel: int = 36) -> NDArray:
     along = (D_SE ** 2 - D_EW ** 2 + d * d) / (2.0 * np.maximum(d, 1e-12))
     rho = np.sqrt(np.clip(D_SE ** 2 - along ** 2, 0.0, None))
     psi = np.linspace(-np.pi, np.pi, n_swivel, endpoint=False)
-    elbow = (np.array([0.0, 0.0, D_BS]) + (along[:, None] * n)[:, None, :]
-             + rho[:, None, None] * (np.cos(psi)[None, :, None] * e1[:, None] + np.sin(psi)[None, :, None] * e2[:, None]))
+    circle = np.cos(psi)[None, :, None] * e1[:, None] + np.sin(psi)[None, :, None] * e2[:, None]
+    elbow = np.array([0.0, 0.0, D_BS]) + (along[:, None] * n)[:, None, :] + rho[:, None, None] * circle
     u = (elbow - np.array([0.0, 0.0, D_BS])) / D_SE  # (M, P, 3)
     v = (wrist[:, None, :] - elbow) / D_EW
     out = []

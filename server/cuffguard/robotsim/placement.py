@@ -9,7 +9,7 @@ y up, z right-lateral) has the axes ``FACING_ROT`` in the room (P's x = −x, y 
 
 and the GH centre is given directly in B [m]. :func:`search` scores a placement by the fraction of
 thesis range-of-motion poses :func:`cuffguard.robotsim.reach.reachability` calls reachable (a
-coarse 3 × 3 × 3 subset while searching), minus a penalty when the GH centre or the torso comes
+coarse 3 × 3 × 3 grid, 20° swivel steps, while searching), minus a penalty when the GH centre or the torso comes
 within 0.3 m of the robot's base column, using scipy's differential evolution (seeded).
 Command: ``nice -n 10 python -m cuffguard.robotsim.placement --seed 0``.
 """
@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 import numpy as np
 from numpy.typing import NDArray
@@ -41,7 +42,8 @@ def mount_rotation(roll: float, pitch: float, yaw: float = 0.0) -> NDArray:
     return _rz(yaw) @ ry @ rx
 
 
-def setup(shoulder_pos: tuple, patient_yaw: float, mount_roll: float, mount_pitch: float) -> tuple[NDArray, NDArray, NDArray]:
+def setup(shoulder_pos: tuple, patient_yaw: float, mount_roll: float,
+          mount_pitch: float) -> tuple[NDArray, NDArray, NDArray]:
     """(R_BP, p_BP [m], g_B [m/s²]) of a placement; angles in rad."""
     r_room_b = mount_rotation(mount_roll, mount_pitch)
     r_bp = r_room_b.T @ _rz(patient_yaw) @ FACING_ROT
@@ -70,23 +72,27 @@ def score(x: NDArray, poses: NDArray, humerus_m: float, n_swivel: int = 24, max_
     return -(rep.fraction + 0.01 * margin) + pen
 
 
-def search(seed: int = 0, maxiter: int = 8, popsize: int = 6, per_axis: int = 3) -> dict:
+def search(seed: int = 0, maxiter: int = 10, popsize: int = 8, per_axis: int = 3) -> dict:
     from scipy.optimize import differential_evolution
 
     from cuffguard.robotsim.patient import PatientParams
     from cuffguard.robotsim.reach import thesis_test_poses
 
     poses, humerus = thesis_test_poses(per_axis), PatientParams().upper_arm_m
-    res = differential_evolution(score, BOUNDS, args=(poses, humerus), seed=seed, maxiter=maxiter,
-                                 popsize=popsize, polish=False, tol=1e-3, init="sobol")
+    def progress(intermediate_result) -> None:
+        print(json.dumps({"x": np.round(intermediate_result.x, 3).tolist(), "score": float(intermediate_result.fun)}),
+              file=sys.stderr, flush=True)
+
+    res = differential_evolution(score, BOUNDS, args=(poses, humerus, 18, 2), seed=seed, maxiter=maxiter,
+                                 popsize=popsize, polish=False, tol=1e-3, init="sobol", callback=progress)
     return {"x": [round(float(v), 4) for v in res.x], "score": float(res.fun), "evaluations": int(res.nfev)}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--maxiter", type=int, default=8)
-    ap.add_argument("--popsize", type=int, default=6)
+    ap.add_argument("--maxiter", type=int, default=10)
+    ap.add_argument("--popsize", type=int, default=8)
     args = ap.parse_args()
     print(json.dumps(search(args.seed, args.maxiter, args.popsize)))
 

@@ -7,7 +7,8 @@ that pose (position error ≤ 2 mm, orientation ≤ 1°, checked with pinocchio)
 inside its limit, and the robot can hold the arm there against the patient: the gravity torques of
 robot and tool plus Jᵀ·F for a force of ``force_margin_n`` (default 100 N, about the virtual
 patient's strongest pull, 35 N·m at a 0.28 m upper arm, with margin) along ±x, ±y, ±z of the base
-stay within the iiwa's joint torque limits. The IK is the iiwa's closed form
+stay within the iiwa's joint torque limits, and (``body=True``) neither the base column nor the arm's
+links pass through the patient's trunk or head (boxes, :data:`BODY_BOXES_P`). The IK is the iiwa's closed form
 (:mod:`cuffguard.robotsim.ik_srs`): every configuration branch over a grid of elbow swivel angles
 (the 7th DOF; default 5° steps), so a pose is not called unreachable because a local solver gave
 up; of the candidates inside the limit margin the ``max_checks`` with the widest margin are checked
@@ -23,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from cuffguard.robotsim import ik_srs, iiwa
+from cuffguard.robotsim import iiwa, ik_batch, ik_srs
 
 THESIS_ROM_DEG = ((-80.0, 80.0), (0.0, 144.0), (-80.0, 90.0))
 POS_TOL_M = 2e-3
@@ -43,7 +44,7 @@ def thesis_test_poses(per_axis: int = 5) -> NDArray[np.float64]:
 @dataclass(frozen=True)
 class ReachReport:
     reachable: NDArray[np.bool_]  # (N,)
-    reason: tuple[str, ...]  # "" when reachable, else why not ("ik" or "torque")
+    reason: tuple[str, ...]  # "" when reachable, else why not ("ik", "collision" or "torque")
     joints: NDArray[np.float64]  # (N, 7) the holding solution (NaN where none)
     torque_ratio: NDArray[np.float64]  # (N,) worst |τ| / τ_limit of that solution (NaN where none)
 
@@ -59,6 +60,28 @@ def _load_ratio(robot: iiwa.IiwaModel, q: NDArray, force_n: float) -> float:
     jac = pin.getFrameJacobian(robot.model, robot.data, robot.brace, pin.LOCAL_WORLD_ALIGNED)[:3]
     loads = np.abs(g[None] + (np.vstack([np.eye(3), -np.eye(3)]) * force_n) @ jac)
     return float(np.max(loads / iiwa.TAU_LIMIT))
+
+
+#: The patient's body as boxes in P [m] (right arm; x anterior, y up, z right-lateral; GH at 0):
+#: trunk from 5 cm medial of GH to the other shoulder, and the head. Assumed adult proportions.
+BODY_BOXES_P = (((-0.12, 0.12), (-0.60, 0.05), (-0.42, -0.05)), ((-0.12, 0.12), (0.05, 0.35), (-0.30, -0.12)))
+LINK_RADIUS_M = 0.07  # iiwa link radius + clearance
+
+
+def collides(q: NDArray, shoulder_rot: NDArray, shoulder_pos: NDArray) -> NDArray[np.bool_]:
+    """(K, 7) joints → whether the base column or the upper/lower arm links come within
+    ``LINK_RADIUS_M`` of the patient's body boxes (points every 5 cm along base→S→E→W)."""
+    _, _, _, origins = ik_batch.forward(q, np.eye(4))
+    chain = np.concatenate([np.zeros((len(q), 1, 3)), origins[:, [1, 3, 5]]], axis=1)  # base, S, E, W
+    s = np.linspace(0.0, 1.0, 9)[None, None, :, None]
+    pts = (chain[:, :-1, None] * (1 - s) + chain[:, 1:, None] * s).reshape(len(q), -1, 3)
+    pts_p = (pts - shoulder_pos) @ shoulder_rot  # into P
+    hit = np.zeros(len(q), dtype=bool)
+    for box in BODY_BOXES_P:
+        lo, hi = np.array(box).T
+        gap = np.maximum(np.maximum(lo - pts_p, pts_p - hi), 0.0)
+        hit |= np.any(np.linalg.norm(gap, axis=2) < LINK_RADIUS_M, axis=1)
+    return hit
 
 
 def brace_targets(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: float,
@@ -78,12 +101,13 @@ def brace_targets(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: f
 def reachability(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: float, poses: ArrayLike,
                  tool: iiwa.Tool | None = None, force_margin_n: float = FORCE_MARGIN_N,
                  gravity_base: ArrayLike = (0.0, 0.0, -9.81), n_swivel: int = N_SWIVEL,
-                 max_checks: int = MAX_CHECKS) -> ReachReport:
+                 max_checks: int = MAX_CHECKS, body: bool = True) -> ReachReport:
     """Reachability of model-coordinate ``poses`` (N, 3) [rad] for the patient's shoulder frame P at
     (``shoulder_rot``, ``shoulder_pos``) in the robot base (see the module docstring)."""
     tool = tool or iiwa.Tool()
     robot = iiwa.build(tool, np.asarray(gravity_base, dtype=float))
     rots, pos = brace_targets(shoulder_rot, shoulder_pos, humerus_m, poses)
+    r_bp, p_bp = np.asarray(shoulder_rot, dtype=float), np.asarray(shoulder_pos, dtype=float)
     cand = ik_srs.brace_ik(rots, pos, tool, n_swivel)
     margin = np.nan_to_num(np.min(iiwa.Q_LIMIT - np.abs(cand), axis=2), nan=-np.inf)  # (N, C)
     n = len(pos)
@@ -92,8 +116,15 @@ def reachability(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: fl
     for i in range(n):
         target = pin.SE3(rots[i], pos[i])
         best, best_ratio = None, np.inf
-        order = np.argsort(-margin[i])
-        for q in cand[i, order[:max_checks][margin[i, order[:max_checks]] >= LIMIT_MARGIN_RAD]]:
+        inside = cand[i, margin[i] >= LIMIT_MARGIN_RAD]
+        if body and len(inside):
+            clear = ~collides(inside, r_bp, p_bp)
+            if not clear.any():
+                why.append("collision")
+                continue
+            inside = inside[clear]
+        order = np.argsort(-np.min(iiwa.Q_LIMIT - np.abs(inside), axis=1))
+        for q in inside[order[:max_checks]]:
             err = pin.log6(iiwa.frame_pose(robot, q, robot.brace).actInv(target)).vector
             if (np.linalg.norm(err[:3]) > POS_TOL_M or np.linalg.norm(err[3:]) > ROT_TOL_RAD
                     or iiwa.limit_margin(q)[0] < LIMIT_MARGIN_RAD):

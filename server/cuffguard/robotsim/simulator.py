@@ -30,7 +30,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from cuffguard.biomech import robot_angles as ra
-from cuffguard.robotsim import ik_batch, iiwa
+from cuffguard.robotsim import iiwa, ik_batch
 from cuffguard.robotsim.config import Coupling, SimConfig, brace_geometry
 from cuffguard.robotsim.impedance import SetpointTracker, check_gains, impedance_torque, null_projector
 from cuffguard.robotsim.patient import IntentSource, Muscles, build_arm
@@ -45,7 +45,7 @@ _NEAR_LIMIT_RAD = math.radians(2.0)
 #: capped speeds a joint moves at most 180 °/s · 5 ms = 0.9° between checks, so 2° is safe.
 _GUARD_RAD = math.radians(2.0)
 _UNREACHABLE_LAG_M = 0.05  # setpoint error the controller cannot close inside the ROM → unreachable
-COMMANDS = ("heartbeat", "set_impedance", "hold", "compliant", "resume", "set_rom")
+COMMANDS = ("heartbeat", "set_impedance", "hold", "compliant", "compliant_hold", "resume", "set_rom")
 __all__ = ["COMMANDS", "Coupling", "SimConfig", "Simulator", "Snapshot", "brace_geometry"]
 
 
@@ -192,6 +192,8 @@ class Simulator:
             self._freeze("hold", "holding position")
         elif name == "compliant":
             self.mode, self.note = "compliant", "compliant (commanded)"
+        elif name == "compliant_hold":
+            self._freeze("compliant_hold", "compliant hold (commanded)")
         elif name == "resume":
             if not self.heartbeat_ok():
                 self.note = "resume refused: no live heartbeat"

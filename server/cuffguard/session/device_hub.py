@@ -55,6 +55,7 @@ class DeviceState:
     online: bool
     latest: Received | None
     age_s: float | None
+    setup: str = ""  # the set-up the adapter reported in its ``info`` (JSON object text, "" = none)
 
 
 class Subscription:
@@ -113,6 +114,7 @@ class DeviceRecord:
     id: str
     kind: str = "unknown"
     adapter: str = ""
+    setup: str = ""
     alive: bool = False
     last_seen: float | None = None  # wall clock [s] of the newest sample
     last_arrival: float | None = None  # monotonic [s] of the newest sample
@@ -220,7 +222,7 @@ class DeviceHub:
             return
         with self._lock:
             rec = self._record(info.device_id)
-            rec.kind, rec.adapter = info.kind, info.adapter
+            rec.kind, rec.adapter, rec.setup = info.kind, info.adapter, info.setup
         if self.repo is not None:
             try:
                 self.repo.set_kind(info.device_id, info.kind, info.adapter)  # type: ignore[attr-defined]
@@ -295,7 +297,8 @@ class DeviceHub:
             if rec is None:
                 return None
             age = None if rec.last_arrival is None else now - rec.last_arrival
-            return DeviceState(rec.id, rec.kind, rec.adapter, rec.alive, self._online(rec, now_wall), rec.latest, age)
+            return DeviceState(rec.id, rec.kind, rec.adapter, rec.alive, self._online(rec, now_wall), rec.latest, age,
+                               rec.setup)
 
     def listen(self, device_id: str, notify: Callable[[], None]) -> Callable[[], None]:
         """Call ``notify()`` (on a Zenoh thread: keep it tiny) after each new sample; returns the remover."""

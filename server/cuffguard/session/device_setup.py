@@ -9,6 +9,8 @@ It is per device and per session (a clinician places the patient), stored with t
 
 from __future__ import annotations
 
+import json
+import logging
 import time
 from collections.abc import Mapping
 from dataclasses import fields
@@ -21,7 +23,10 @@ from cuffguard.bus import codec
 from cuffguard.bus.messages import Message, RobotState, ShoulderAngles, Skeleton
 from cuffguard.session.device_hub import DeviceState
 
+log = logging.getLogger(__name__)
+
 SETUP_FIELDS = tuple(f.name for f in fields(BraceGeometry) if not f.name.startswith("_"))
+_DEFAULT = BraceGeometry()
 
 
 def robot_setup(overrides: Mapping[str, object] | None = None, humerus_m: float | None = None) -> BraceGeometry:
@@ -34,17 +39,48 @@ def robot_setup(overrides: Mapping[str, object] | None = None, humerus_m: float 
         values["humerus_m"] = float(humerus_m)
     out: dict[str, object] = {}
     for name, value in values.items():
+        expected = np.shape(getattr(_DEFAULT, name))
         if isinstance(value, list | tuple):
-            arr = np.asarray(value, dtype=float)
+            try:
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"robot set-up {name} must be numbers") from None
+            if arr.shape != expected:
+                raise ValueError(f"robot set-up {name} must have shape {list(expected)}, got {list(arr.shape)}")
             if not np.all(np.isfinite(arr)):
                 raise ValueError(f"robot set-up {name} must be finite numbers")
             out[name] = tuple(map(tuple, arr)) if arr.ndim == 2 else tuple(float(x) for x in arr)
         else:
-            out[name] = float(value)  # type: ignore[arg-type]
+            if expected != ():
+                raise ValueError(f"robot set-up {name} must have shape {list(expected)}, got a number")
+            try:
+                out[name] = float(value)  # type: ignore[arg-type]
+            except (TypeError, ValueError):
+                raise ValueError(f"robot set-up {name} must be a number") from None
+            if not np.isfinite(out[name]):
+                raise ValueError(f"robot set-up {name} must be finite")
     try:
         return BraceGeometry(**out)  # type: ignore[arg-type]
     except TypeError as exc:
         raise ValueError(f"bad robot set-up: {exc}") from None
+
+
+def reported_setup(state: DeviceState | None) -> dict:
+    """The set-up a device reported in its ``info`` (``DeviceInfo.setup``), or {} when it gave none.
+
+    Only the known brace fields are taken; a malformed report is ignored (logged), never guessed at."""
+    text = "" if state is None else state.setup
+    if not text:
+        return {}
+    try:
+        values = json.loads(text)
+        if not isinstance(values, dict):
+            raise ValueError("not a JSON object")
+        robot_setup(values)  # validates names and numbers
+    except ValueError as exc:
+        log.warning("ignoring the set-up device %s reported: %s", state.id if state else "?", exc)
+        return {}
+    return values
 
 
 def setup_json(geom: BraceGeometry) -> dict:

@@ -16,7 +16,7 @@ from cuffguard.game.rules import GameConfig
 from cuffguard.session.camera_stage import camera_stage_for
 from cuffguard.session.config import SessionConfig
 from cuffguard.session.device_hub import DeviceHub
-from cuffguard.session.device_setup import robot_setup, setup_json
+from cuffguard.session.device_setup import reported_setup, robot_setup, setup_json
 from cuffguard.session.models import ModelStore
 from cuffguard.session.pipeline import Pipeline, PipelineConfig
 from cuffguard.session.runner import SessionRunner
@@ -74,12 +74,14 @@ class SessionManager:
         pipe = Pipeline(grid, params, cfg.targets, self.models.muscles(),
                         PipelineConfig(balancer=cfg.balancer, game=game), np.random.default_rng(seed))
         upper_arm = getattr(patient, "upper_arm_m", None)
-        setup = robot_setup(cfg.robot_setup, upper_arm) if record.mode == "robot" else None
+        device = None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
+        # The session's own set-up wins over what the device reports, which wins over the lab defaults.
+        overrides = {**reported_setup(device), **(cfg.robot_setup or {})}
+        setup = robot_setup(overrides, upper_arm) if record.mode == "robot" else None
         geometry = {"side": getattr(patient, "side", None), "upper_arm_m": upper_arm,
                     "forearm_m": getattr(patient, "forearm_m", None), "hand_m": getattr(patient, "hand_m", None),
                     "mass_kg": getattr(patient, "mass_kg", None), "sex": getattr(patient, "sex", None),
                     "robot_setup": None if setup is None else setup_json(setup)}
-        device = None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
         camera = camera_stage_for(self.db, record.mode, getattr(device, "kind", None), patient, record.config)
         if camera is not None and camera.calibration is not None:
             geometry["camera"] = camera.calibration.to_json()

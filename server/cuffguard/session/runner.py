@@ -9,9 +9,10 @@ clinician commands and patient inputs, feeds every new device sample to the musc
 game frame, then publishes the newest frame. Samples and events are written in one transaction
 every ``FLUSH_S``.
 
-Robot safety: heartbeats flow only while the session runs. Pausing (by the clinician or because the
-device was lost), stopping or ending stops them, so the robot's own watchdog (200 ms, kuka-sim and
-the real controller alike) puts it in compliant hold; resuming sends heartbeats and then ``resume``.
+Robot safety: pausing (by the clinician or because the device was lost), stopping or ending sends
+the robot ``compliant_hold`` at once and stops the heartbeats, which flow only while the session runs,
+so the robot's own watchdog (200 ms, kuka-sim and the real controller alike) holds it compliantly
+even when the command cannot reach it; resuming sends heartbeats and then ``resume``.
 """
 
 from __future__ import annotations
@@ -217,6 +218,12 @@ class SessionRunner:
             self._flush()
             self._answer_pending()
 
+    def _hold_robot(self) -> None:
+        """Command the compliant hold at once; the robot's own watchdog (heartbeats stop) is the backstop
+        for when this command cannot reach it (device lost, server dead)."""
+        if self.mode == "robot":
+            self._robot("compliant_hold")
+
     def _robot(self, command: str) -> None:
         assert self.hub is not None and self.device_id is not None
         try:
@@ -267,7 +274,10 @@ class SessionRunner:
             msg = self._inputs.popleft()
             kind = msg["type"]
             if kind == "rating":
-                self._event("rating", {"value": msg["value"], "prompted": self._rating_due})
+                detail = {"value": msg["value"], "prompted": self._rating_due}
+                if self.camera is not None:  # Jang's comparison: mean CE [%] over the rating period
+                    detail["ce"] = self.camera.stream.rating_period_ce()
+                self._event("rating", detail)
                 self._rating_due = False
             elif self.state != "running":
                 continue
@@ -396,6 +406,8 @@ class SessionRunner:
     # state -------------------------------------------------------------------------------------------------
     def _set_state(self, state: str, event: str, detail: dict) -> None:
         self.state = state
+        if state == "paused":
+            self._hold_robot()
         self.sessions.update(self.session_id, state=state, solver_failures=self.pipe.solver_failures,
                              bad_inputs=self.bad_inputs)
         self._event(event, detail)
@@ -406,6 +418,7 @@ class SessionRunner:
         if self.ended:
             return
         self.state, self.end_reason = state, reason
+        self._hold_robot()
         result = self.pipe.result(reason)
         result["bad_inputs"] = self.bad_inputs
         if self.camera is not None:
