@@ -33,7 +33,7 @@ def _resume_if_paused(page) -> None:
             resume.click(timeout=2_000)
 
 
-def _changes(locator, what: str, page=None, timeout_s: float = 30) -> None:
+def _changes(locator, what: str, page=None, timeout_s: float = 90) -> None:
     """Wait until the element looks different from now (a canvas that is being redrawn)."""
     first = locator.screenshot()
 

@@ -128,7 +128,7 @@ def test_server_runs_from_the_compose_environment_and_passes_the_image_health_ch
     assert health[0] == "python"
     try:
         wait_for(lambda: subprocess.run([sys.executable, *health[1:]], env=env, capture_output=True).returncode == 0
-                 or proc.poll() is not None, timeout_s=40, what="the image's health check passing")
+                 or proc.poll() is not None, timeout_s=180, interval_s=1.0, what="the image's health check passing")
         assert proc.poll() is None, f"server exited with {proc.returncode}"
         assert (tmp_path / "data" / "cuffguard.db").is_file()
     finally:

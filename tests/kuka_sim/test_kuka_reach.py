@@ -7,7 +7,7 @@ import pinocchio as pin
 
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.robotsim import iiwa, ik_batch, ik_srs, placement
-from cuffguard.robotsim.config import PLACEMENTS, SimConfig
+from cuffguard.robotsim.config import DEFAULT_PLACEMENT, PLACEMENTS, SimConfig
 from cuffguard.robotsim.reach import reachability, thesis_test_poses
 
 
@@ -51,9 +51,11 @@ def test_closed_form_ik_recovers_poses_exactly() -> None:
 def test_server_default_set_up_is_the_simulators() -> None:
     """The server converts flange poses with BraceGeometry's defaults: they must be the simulator's."""
     cfg, lab = SimConfig(), ra.BraceGeometry()
-    np.testing.assert_allclose(lab.shoulder_rot, cfg.shoulder_rot, atol=1e-12)
-    np.testing.assert_allclose(lab.shoulder_pos, cfg.shoulder_pos, atol=1e-12)
-    np.testing.assert_allclose(lab.gravity_base, cfg.gravity_base, atol=1e-12)
+    np.testing.assert_allclose(lab.shoulder_rot, PLACEMENTS[DEFAULT_PLACEMENT].arrays()[0], atol=1e-9)
+    np.testing.assert_allclose(lab.shoulder_pos, PLACEMENTS[DEFAULT_PLACEMENT].arrays()[1], atol=1e-9)
+    np.testing.assert_allclose(lab.gravity_base, PLACEMENTS[DEFAULT_PLACEMENT].arrays()[2], atol=1e-9)
+    assert (cfg.shoulder_rot, cfg.shoulder_pos) == (lab.shoulder_rot, lab.shoulder_pos)
+    assert cfg.gravity_base == lab.gravity_base
 
 
 def test_placements_keep_the_patient_upright() -> None:
@@ -63,15 +65,17 @@ def test_placements_keep_the_patient_upright() -> None:
         assert placement.clearance_penalty(r_bp, np.asarray(p.shoulder_pos)) == 0.0, name
 
 
-def test_reach_of_the_default_set_up() -> None:
+def test_reach_of_the_named_placements() -> None:
     cfg = SimConfig()
     start_model_q = ra.thorax_angles_to_model_q(cfg.start_angles)  # the simulator starts there: reachable
-    poses = np.stack([start_model_q, np.radians([20.0, 60.0, 0.0]), np.radians([-80.0, 144.0, 90.0]),
-                      np.radians([80.0, 0.0, -80.0])])
-    near = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, poses, tool=cfg.tool,
-                        gravity_base=cfg.gravity_base)
-    assert near.reachable.all() and set(near.reason) == {""}
-    assert np.all(near.torque_ratio <= 1.0) and np.all(np.isfinite(near.joints))
+    cases = {"facing": [start_model_q, np.radians([20.0, 60.0, 0.0])],
+             "searched": [start_model_q, np.radians([40.0, 108.0, 48.0]), np.radians([-80.0, 144.0, 5.0]),
+                          np.radians([80.0, 144.0, -38.0])]}
+    for name, poses in cases.items():
+        r_bp, p_bp, g_b = PLACEMENTS[name].arrays()
+        near = reachability(r_bp, p_bp, cfg.geometry.humerus_m, np.stack(poses), tool=cfg.tool, gravity_base=g_b)
+        assert near.reachable.all() and set(near.reason) == {""}, name
+        assert np.all(near.torque_ratio <= 1.0) and np.all(np.isfinite(near.joints))
     far = np.asarray(cfg.shoulder_pos) + np.array([3.0, 0.0, 0.0])
-    away = reachability(cfg.shoulder_rot, far, cfg.geometry.humerus_m, poses[:2], tool=cfg.tool)
+    away = reachability(cfg.shoulder_rot, far, cfg.geometry.humerus_m, np.stack(cases["facing"]), tool=cfg.tool)
     assert not away.reachable.any() and set(away.reason) == {"ik"} and away.fraction == 0.0

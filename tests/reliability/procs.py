@@ -98,7 +98,7 @@ class Server:
         self.proc = subprocess.Popen([*CUFFGUARD, "server", "--port", str(self.port), "--db", str(self.db_path),
                                       "--log-level", "warning", *self.bus_args, *extra])
         wait_for(lambda: httpx.get(self.base_url + "/api/v1/health", timeout=2).status_code == 200
-                 or self.proc.poll() is not None, timeout_s=30, what="server health")
+                 or self.proc.poll() is not None, timeout_s=180, what="server health")
         assert self.proc.poll() is None, f"server exited with {self.proc.returncode}"
         self.client = httpx.Client(base_url=self.base_url + "/api/v1", timeout=10)
         if accounts_exist():

@@ -13,6 +13,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import httpx
 
@@ -106,7 +107,7 @@ class Stack:
         assert self.client is not None
         return "; ".join(f"{k}={v}" for k, v in self.client.cookies.items())
 
-    def api(self, method: str, path: str, **kw) -> dict | list:
+    def api(self, method: str, path: str, **kw) -> Any:  # the decoded JSON body
         assert self.client is not None
         r = self.client.request(method, path, **kw)
         if r.status_code >= 300:

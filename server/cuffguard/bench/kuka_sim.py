@@ -37,7 +37,7 @@ def _reach() -> dict:
     IK over all branches and 5° swivel steps, 5° joint-limit margin, no link through the patient, 100 N)."""
     from collections import Counter
 
-    from cuffguard.robotsim.config import DEFAULT_PLACEMENT, SimConfig
+    from cuffguard.robotsim.config import DEFAULT_PLACEMENT, PLACEMENTS, SimConfig
     from cuffguard.robotsim.reach import FORCE_MARGIN_N, reachability, thesis_test_poses
 
     cfg = SimConfig()
@@ -45,10 +45,13 @@ def _reach() -> dict:
     rep = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, poses, tool=cfg.tool,
                        gravity_base=cfg.gravity_base)
     why = Counter(r for r in rep.reason if r)
+    r_bp, p_bp, g_b = PLACEMENTS["searched"].arrays()
+    searched = reachability(r_bp, p_bp, cfg.geometry.humerus_m, poses, tool=cfg.tool, gravity_base=g_b)
     return {"reachable_fraction": round(rep.fraction, 4), "reach_poses": len(poses),
             "reach_force_margin_n": FORCE_MARGIN_N, "reach_placement": DEFAULT_PLACEMENT,
             "unreachable_ik": why.get("ik", 0), "unreachable_collision": why.get("collision", 0),
-            "unreachable_torque": why.get("torque", 0)}
+            "unreachable_torque": why.get("torque", 0),
+            "reachable_fraction_searched_placement": round(searched.fraction, 4)}
 
 
 def _sim_speed(sim_s: float, repeats: int) -> dict:

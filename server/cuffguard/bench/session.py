@@ -137,7 +137,7 @@ def latency(models, seconds: float, rate_hz: float) -> dict:
         sessions, samples = SessionRepository(db), SampleRepository(db)
         rec = sessions.create(1, device, "camera", {}, {}, None)
         deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and not (hub.latest(device) and hub.latest(device).online):
+        while time.monotonic() < deadline and not ((state := hub.latest(device)) is not None and state.online):
             time.sleep(0.05)
         runner = SessionRunner(rec.id, "camera", device, _pipeline(models), hub=hub, sessions=sessions,
                                samples=samples, setup=None, geometry={})
@@ -169,6 +169,7 @@ def run(args: argparse.Namespace) -> dict:
 
     models = ModelStore(args.resolution_deg)
     models.wait()
+    assert models.grid is not None, models.error
     result = {"grid_shape": list(models.grid.axes.shape), "device_rate_hz": args.rate_hz,
               "stages": stages(models, args.seconds, args.rate_hz),
               "latency": latency(models, args.latency_seconds, args.rate_hz)}

@@ -103,11 +103,13 @@ def _spawn_clients(urls: list[str], seconds: float) -> subprocess.Popen:
 def _clients_main(urls: list[str], seconds: float) -> None:
     """Child process: headless viewers that send the camera message, then read until ``seconds`` pass."""
     import websockets
+    from websockets.typing import Subprotocol
 
     from cuffguard.viz.server import camera_message, subprotocol
 
     async def one(url: str) -> None:
-        async with websockets.connect(url, subprotocols=[subprotocol()], max_size=None, compression=None) as ws:
+        async with websockets.connect(url, subprotocols=[Subprotocol(subprotocol())], max_size=None,
+                                      compression=None) as ws:
             await ws.send(camera_message())
             end = time.monotonic() + seconds
             while time.monotonic() < end:
@@ -127,8 +129,9 @@ def run(args: argparse.Namespace) -> dict:
     from cuffguard.viz.scene_geometry import RobotKinematics, RobotSetup, SceneGeometry
     from cuffguard.viz.server import VizServer
 
-    geom = SceneGeometry(robot=RobotSetup())
-    kin = RobotKinematics(geom.robot)
+    setup = RobotSetup()
+    geom = SceneGeometry(robot=setup)
+    kin = RobotKinematics(setup)
     frames, q = [], None
     for k in range(120):  # a 4 s loop of poses, IK up front (the runner has joint states)
         pose = np.array([0.6 + 0.4 * math.sin(2 * math.pi * k / 120), 0.9 + 0.3 * math.cos(2 * math.pi * k / 120), 0.1])
@@ -198,7 +201,7 @@ def _with_clients(viz, source, pipeline: _Pipeline, n: int, seconds: float) -> t
     deadline = time.monotonic() + 10.0
     while viz.clients() and time.monotonic() < deadline:
         time.sleep(0.05)
-    result = _percentiles(ticks)
+    result: dict[str, float | None] = dict(_percentiles(ticks))
     cpu = _percentiles(ticks_cpu)
     result.update(cpu_median_ms=cpu.get("median_ms"), cpu_p99_ms=cpu.get("p99_ms"),
                   cpu_per_client_median_ms=round((cpu.get("median_ms") or 0.0) / n, 4),

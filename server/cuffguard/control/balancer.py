@@ -130,7 +130,6 @@ def thesis_balance(
     """Thesis Eq. 2–3 on rate grids ``rates[group]`` (shape (n_ar, n_se, n_pe), 1/s)."""
     z = needed_fatigue(levels, targets)
     a, b = tuple(rates)
-    common = {"levels": dict(levels)}
     if z[a] <= 0 and z[b] <= 0:
         empty = np.zeros(valid.shape, dtype=bool)
         return BalancerOutput(empty, np.zeros(valid.shape), "over", None, float("nan"), 0.0, 0, dict(levels), True)
@@ -141,7 +140,7 @@ def thesis_balance(
         # m is at target: it should rest (or barely move) while n keeps fatiguing.
         allowed = valid & (g_m <= config.rest_tolerance * scale) & (g_n > 0)
         return finish(allowed, g_n - g_m, config, mode="rest_other", needs=n, ratio=float("inf"),
-                      threshold=config.rest_tolerance * scale, widened=0, game_over=False, **common)
+                      threshold=config.rest_tolerance * scale, widened=0, game_over=False, levels=dict(levels))
     r = z[n] / z[m]
     residual = np.abs(g_n - r * g_m)
     thr = config.threshold * scale
@@ -149,13 +148,13 @@ def thesis_balance(
         allowed = valid & (residual <= thr)
         if allowed.any():
             return finish(allowed, g_n - g_m, config, mode="ratio", needs=n, ratio=r, threshold=thr,
-                          widened=widened, game_over=False, **common)
+                          widened=widened, game_over=False, levels=dict(levels))
         if widened < config.max_widen:
             thr *= config.widen_factor
     cut = np.quantile(residual[valid], 0.02) if valid.any() else 0.0
     allowed = valid & (residual <= cut)
     return finish(allowed, g_n - g_m, config, mode="ratio_fallback", needs=n, ratio=r, threshold=float(cut),
-                  widened=config.max_widen, game_over=False, **common)
+                  widened=config.max_widen, game_over=False, levels=dict(levels))
 
 
 def scaled_force_grids(grid: StaticForceGrid, params: PeternelParams) -> dict[str, NDArray[np.float64]]:

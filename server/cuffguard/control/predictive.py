@@ -138,7 +138,6 @@ def predictive_balance(
     g_n, g_m = rates[n], rates[m]
     p_n, p_m = pess[n], pess[m]
     base = BalancerConfig(largest_region=config.largest_region)
-    keep = {"anchor": anchor, "anchor_min_cells": config.min_cells}
     r = z[n] / z[m] if z[m] > 0 else float("inf")
     tol, margin = config.tolerance, config.margin
     overshoot = predicted_overshoot(g_n, g_m, z[n], z[m], sample_time_s) if z[m] > 0 else None
@@ -153,8 +152,8 @@ def predictive_balance(
                 band &= (p_n * config.guard_s <= z[n] + margin) & (p_m * config.guard_s <= z[m] + margin)
             if band.any():
                 values = 0.5 * (1.0 - overshoot / bound) + 0.5 * normalise(g_n, band)
-                out = finish(band, values, base, **keep, mode="ratio", needs=n, ratio=r, threshold=bound,
-                             widened=widened, levels=dict(levels), game_over=False)
+                out = finish(band, values, base, anchor, config.min_cells, mode="ratio", needs=n, ratio=r,
+                             threshold=bound, widened=widened, levels=dict(levels), game_over=False)
                 if _playable(out, config, config.ratio_min_cells):
                     return out
         # m is done, or no pose brings both in together: m rests (robustly) while n progresses; n must
@@ -166,7 +165,7 @@ def predictive_balance(
         rest = valid & (g_n > 0) & (p_m * config.guard_s <= rest_margin) & n_guard
         if rest.any():
             mode = "rest_other" if z[m] <= 0 else "catch_up"
-            out = finish(rest, g_n - g_m, base, **keep, mode=mode, needs=n, ratio=r, threshold=margin,
+            out = finish(rest, g_n - g_m, base, anchor, config.min_cells, mode=mode, needs=n, ratio=r, threshold=margin,
                          widened=widened, levels=dict(levels), game_over=False)
             if _playable(out, config):
                 return out

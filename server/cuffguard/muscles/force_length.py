@@ -23,7 +23,7 @@ Curves (``curves`` argument):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,6 +46,11 @@ class TabulatedCurves:
     dx: float
     active: Array  # (n, k) active force–length multiplier
     passive: Array  # (n, k) passive force–length multiplier
+    # Derived in __post_init__ (flattened curves, row offsets, slope past the last sample).
+    _flat_a: Array = field(init=False, repr=False, compare=False)
+    _flat_p: Array = field(init=False, repr=False, compare=False)
+    _row: NDArray[np.int64] = field(init=False, repr=False, compare=False)
+    _slope_end: Array = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.active.shape != self.passive.shape or self.active.ndim != 2 or self.active.shape[1] < 2:
@@ -69,7 +74,7 @@ class TabulatedCurves:
             raise ValueError("curve_norm_length must be uniformly spaced")
         return cls(float(x[0]), dx, np.asarray(active, dtype=float), np.asarray(passive, dtype=float))
 
-    def _lookup(self, flat: Array, lt: Array) -> tuple[Array, Array, Array]:
+    def _lookup(self, flat: Array, lt: Array) -> tuple[Array, Array, NDArray[np.int64]]:
         k = self.active.shape[1]
         u = (lt - self.x0) / self.dx
         i = np.clip(np.floor(u).astype(np.int64), 0, k - 2)

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import osqp
@@ -270,7 +271,7 @@ class RMRSolver:
         self._mus[:, 4:] = (dirs @ normals.T) * gain[:, None]
         self._l[6 + self.n:] = normals @ (f0 - dirs.T @ fp)
 
-    def _attempt(self) -> tuple[object, bool, int]:
+    def _attempt(self) -> tuple[Any, bool, int]:  # osqp ships no types: its result object
         """Solve the loaded problem (warm, then once cold if that fails): result, ok, iterations."""
         res = self._solver.solve(raise_error=False)
         ok = res.info.status_val == osqp.SolverStatus.OSQP_SOLVED
@@ -316,6 +317,7 @@ class RMRSolver:
             nan_n, nan3 = np.full(n, np.nan), np.full(3, np.nan)
             return RMRResult(nan_n, nan_n.copy(), nan3, nan3.copy(), float("nan"), status, False, tau,
                              clamped, iterations)
+        assert x is not None  # ok implies a solution
         a = np.minimum(np.maximum(x, lo), hi)
         forces = gain * a + fp
         reaction = geo.directions.T @ forces - f0

@@ -63,7 +63,7 @@ def static_forces(solver: RMRSolver, poses: ArrayLike, accurate: bool = False) -
     return out
 
 
-def _serpentine(poses: Array) -> Array:
+def _serpentine(poses: Array) -> NDArray[np.intp]:
     """Visiting order: sort by plane_elv, then shoulder_elv and axial_rot alternating direction."""
     if len(poses) < 3:
         return np.arange(len(poses))

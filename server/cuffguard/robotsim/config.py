@@ -36,19 +36,24 @@ class Placement:
         return r_bp, p_bp, g_b
 
 
-SEARCHED_POS = (0.70, -0.55, 0.35)
-SEARCHED_YAW = 0.0
-SEARCHED_RPY = (0.0, 0.0, 0.0)
-#: Named placements. ``searched`` (the default) was chosen by differential evolution over GH position,
-#: patient yaw and mount roll/pitch for the fraction of the 125 thesis range-of-motion poses the robot
-#: reaches with a 100 N margin (:mod:`cuffguard.robotsim.reach`); command and figures in docs/kuka-sim.md.
-#: ``facing`` is the earlier default: patient facing an upright robot, GH 0.7 m in front, 0.55 m to the
-#: robot's right, 0.35 m above the mounting plane (about 0.39 of the poses).
+#: The searched placement (``python -m cuffguard.robotsim.placement --seed 1 --maxiter 8``, then a local
+#: differential evolution over the 125 test poses ±0.15 m / ±30° around it; docs/kuka-sim.md): robot
+#: hung from above, base 0.38 m in front of, 0.35 m above and 0.74 m to the right of the GH centre,
+#: its z axis tilted 42° from straight down; the patient turned −89.4° about the vertical.
+SEARCHED_POS = (-0.68, -0.007, 0.603)
+SEARCHED_YAW = -89.409
+SEARCHED_RPY = (138.781, 8.385, 0.0)
+#: Named placements; the default is ``facing``: patient facing an upright robot, GH 0.7 m in front,
+#: 0.55 m to the robot's right, 0.35 m above the mounting plane (49 of the 125 thesis range-of-motion
+#: poses, 47 of 48 poses of the wandering bot's box). ``searched`` was chosen by differential
+#: evolution over GH position, patient yaw and mount roll/pitch for the fraction of the 125 poses the
+#: robot reaches with a 100 N margin (:mod:`cuffguard.robotsim.reach`): 80 of 125 (0.64), but only
+#: 36 of the bot's 48 — so it is not the default; select it with the adapter's options (docs/kuka-sim.md).
 PLACEMENTS: dict[str, Placement] = {
     "searched": Placement(shoulder_pos=SEARCHED_POS, patient_yaw_deg=SEARCHED_YAW, mount_rpy_deg=SEARCHED_RPY),
     "facing": Placement(shoulder_pos=(0.70, -0.55, 0.35)),
 }
-DEFAULT_PLACEMENT = "searched"
+DEFAULT_PLACEMENT = "facing"
 
 
 @dataclass(frozen=True)

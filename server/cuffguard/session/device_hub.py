@@ -21,6 +21,7 @@ import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import zenoh
 
@@ -241,7 +242,7 @@ class DeviceHub:
         with self._lock:
             self._subs.get(sub.device_id, set()).discard(sub)
 
-    def send(self, device_id: str, key_name: str, msg_type: type[Message], **fields: object) -> Message:
+    def send(self, device_id: str, key_name: str, msg_type: type[Message], **fields: Any) -> Message:
         """Build and put one message on a device's ``key_name`` topic (thread-safe; per-topic ``seq``)."""
         key = keys.key(key_name, device_id)
         with self._send_lock:

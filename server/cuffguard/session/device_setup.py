@@ -54,10 +54,10 @@ def robot_setup(overrides: Mapping[str, object] | None = None, humerus_m: float 
             if expected != ():
                 raise ValueError(f"robot set-up {name} must have shape {list(expected)}, got a number")
             try:
-                out[name] = float(value)  # type: ignore[arg-type]
+                out[name] = number = float(value)  # type: ignore[arg-type]
             except (TypeError, ValueError):
                 raise ValueError(f"robot set-up {name} must be a number") from None
-            if not np.isfinite(out[name]):
+            if not np.isfinite(number):
                 raise ValueError(f"robot set-up {name} must be finite")
     try:
         return BraceGeometry(**out)  # type: ignore[arg-type]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,6 +17,9 @@ from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid
 from cuffguard.fatigue.muscle_groups import thesis_params
 from cuffguard.fatigue.peternel import PeternelParams
 from cuffguard.session.pipeline import MuscleSample
+
+if TYPE_CHECKING:
+    from cuffguard.muscles.table import GeometryTable
 
 log = logging.getLogger(__name__)
 
@@ -44,7 +48,7 @@ class ModelStore:
         self.params: PeternelParams | None = None
         self.versions: dict = {}
         self.error: str | None = None
-        self._table = None
+        self._table: GeometryTable | None = None
         self._ready = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -87,6 +91,6 @@ class ModelStore:
         from cuffguard.muscles.rmr import RMRSolver
 
         self.wait()
-        assert self.grid is not None
+        assert self.grid is not None and self._table is not None
         solver = RMRSolver(MuscleGeometry(self._table), ShoulderArm(self._table))
         return SolverMuscles(solver, self.grid.names)

@@ -110,7 +110,8 @@ class SessionRunner:
         """Apply ``pause``/``resume``/``stop``/``shutdown`` on the loop thread; None when done, else why not."""
         if not self.thread.is_alive():
             return f"session is {self.state}"
-        done, out = threading.Event(), []
+        done = threading.Event()
+        out: list[str] = []
         self._commands.append((action, done, out))
         self._wake.set()
         if not done.wait(timeout_s):

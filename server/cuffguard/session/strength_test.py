@@ -115,7 +115,9 @@ class StrengthTest:
             self._closest_dev = dev
         if abs(dev) > self.rules.horizontal_tol_deg:
             self._settle_since = None
-            self._t.clear(), self._torque.clear(), self._dev.clear()
+            self._t.clear()
+            self._torque.clear()
+            self._dev.clear()
             return
         if self._settle_since is None:
             self._settle_since = t

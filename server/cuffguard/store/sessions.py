@@ -8,6 +8,7 @@ Join tokens are stored as SHA-256 hashes only.
 
 from __future__ import annotations
 
+import builtins
 import json
 import time
 from dataclasses import dataclass
@@ -71,7 +72,8 @@ class SessionRepository:
                 "INSERT INTO sessions (patient_id, device_id, mode, config_json, models_json, state, created_by, "
                 "created_at) VALUES (?, ?, ?, ?, ?, 'created', ?, ?)",
                 (patient_id, device_id, mode, json.dumps(config), json.dumps(models), created_by, time.time()))
-            sid = int(cur.lastrowid)
+            assert cur.lastrowid is not None  # sqlite3 sets it after every successful INSERT
+            sid = cur.lastrowid
         rec = self.get(sid)
         assert rec is not None
         return rec
@@ -89,7 +91,8 @@ class SessionRepository:
 
     def update(self, session_id: int, *, state: str | None = None, started_at: float | None = None,
                ended_at: float | None = None, result: dict | None = None, solver_failures: int | None = None,
-               bad_inputs: int | None = None, columns: list[str] | None = None, models: dict | None = None) -> None:
+               bad_inputs: int | None = None, columns: builtins.list[str] | None = None,
+               models: dict | None = None) -> None:
         """Set the given fields (None = leave as is)."""
         if state is not None and state not in STATES:
             raise ValueError(f"state must be one of {STATES}, got {state!r}")
@@ -105,7 +108,7 @@ class SessionRepository:
             conn.execute(f"UPDATE sessions SET {', '.join(f'{k} = ?' for k in sets)} WHERE id = ?",
                          (*sets.values(), session_id))
 
-    def interrupt_unfinished(self) -> list[int]:
+    def interrupt_unfinished(self) -> builtins.list[int]:
         """Mark sessions left running/paused by a dead server as ``interrupted``; returns their ids."""
         now = time.time()
         with self.db.transaction() as conn:

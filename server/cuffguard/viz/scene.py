@@ -137,7 +137,11 @@ class ClientScene:
             handle.on_update(lambda _e: self._mark(pose=True))
         with gui.add_folder("Camera"):
             for name in PRESETS:
-                gui.add_button(name.capitalize()).on_click(lambda _e, n=name: self.set_camera(n))
+
+                def on_preset(_e: object, n: str = name) -> None:
+                    self.set_camera(n)
+
+                gui.add_button(name.capitalize()).on_click(on_preset)
         if self.review is not None:
             self.time_slider = gui.add_slider("Time [s]", min=0.0, max=max(self.review.duration_s, 0.1), step=0.1,
                                               initial_value=self.review.duration_s)
@@ -179,7 +183,7 @@ class ClientScene:
         if not (new_frame or dirty_pose or dirty_grid or board is not None):
             return False
         with self.client.atomic():
-            if board is not None:
+            if board is not None and frame is not None:  # a board is only fetched with a frame
                 self._take_board(board, frame)
                 dirty_grid = True
             if frame is not None and (new_frame or dirty_pose):
@@ -215,7 +219,7 @@ class ClientScene:
     def _apply_grid(self) -> None:
         highlight = self._session_layer if self.follow.value else int(self.layer_slider.value)
         if self.follow.value and self.layer_slider.value != highlight:
-            self.layer_slider.value = highlight
+            self.layer_slider.value = highlight  # type: ignore[misc]  # viser: mypy misses _GuiInputHandle.value's setter
         pts, cols = sg.grid_cloud(self._boards, highlight, self.geom, bool(self.show_all_layers.value))
         show = bool(len(pts)) and bool(self.show_grid.value)
         if show:
@@ -260,7 +264,8 @@ class ClientScene:
             show = bool(self.show_robot.value)
             self._show(self.robot, show)
             self._show(self.cuff, show)
-            if show and (moved or frame.get("joints_rad") is not None):
+            if show and posed.robot_wxyz is not None and posed.robot_centres is not None \
+                    and (moved or frame.get("joints_rad") is not None):  # both set whenever there is a robot
                 self.robot.batched_wxyzs = posed.robot_wxyz
                 self.robot.batched_positions = posed.robot_centres
         if slow:

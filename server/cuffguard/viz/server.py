@@ -27,6 +27,7 @@ import urllib.parse
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from typing import Literal
 
 import msgspec
 import numpy as np
@@ -67,15 +68,15 @@ class VizServer:
     """Owns the ViserServer, the tickets, the per-client scenes and the update thread."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 0, rate_hz: float = 30.0,
-                 muscle_directions: Callable[[np.ndarray], Mapping[str, np.ndarray]] | str | None = "table",
-                 ) -> None:
+                 muscle_directions: Callable[[np.ndarray], Mapping[str, np.ndarray]] | Literal["table"] | None
+                 = "table") -> None:
         if host not in ("127.0.0.1", "localhost", "::1"):
             raise ValueError(f"the viser server has no authentication: bind it to loopback, not {host!r}")
         if not 0.5 <= rate_hz <= 30.0:
             raise ValueError(f"rate_hz must be in [0.5, 30], got {rate_hz}")
         self._host, self._port, self.rate_hz = host, port, rate_hz
         #: "table": the committed muscle table's protected bundles (loaded on first use); None: no lines.
-        self._muscle_directions = LazyMuscleLines() if muscle_directions == "table" else muscle_directions
+        self._muscle_directions = LazyMuscleLines() if isinstance(muscle_directions, str) else muscle_directions
         self._tickets: dict[str, _Ticket] = {}
         self._scenes: dict[int, ClientScene] = {}
         self._lock = threading.Lock()
