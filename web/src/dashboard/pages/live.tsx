@@ -79,13 +79,16 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
   const answered = useSignal<{ state: Session["state"]; seq: number } | null>(null);
   useEffect(() => {
     model.start(session.state !== "created");
+    let lastReload = -Infinity;
     const timer = setInterval(() => {
       const f = model.frame.get();
       if (f !== snap.value) snap.value = f;
       const a = answered.value;
       if (a && f && f.seq > a.seq + 1) answered.value = null;
-      const st = answered.value?.state ?? f?.state;
-      if (st && ENDED.has(st)) { clearInterval(timer); setTimeout(onEnded, 300); }
+      const st = model.error.value === "session has ended" ? "stopped" : answered.value?.state ?? f?.state;
+      // Ended: reload the session (until the stored state says so too) to switch to the review.
+      const now = performance.now();
+      if (st && ENDED.has(st) && now - lastReload > 1000) { lastReload = now; onEnded(); }
     }, 100);
     return () => { clearInterval(timer); model.close(); };
   }, [model]);
