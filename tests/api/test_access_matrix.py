@@ -341,3 +341,12 @@ def test_every_api_route_in_the_schema_needs_a_session(clinic: Clinic) -> None:
             assert r.status_code == 401, (method, path, r.status_code, r.text[:200])
             checked += 1
     assert checked >= 15
+
+
+@pytest.mark.parametrize("path", ["/patients/{big}", "/patients/{big}/calibrations", "/sessions/{big}",
+                                  "/sessions/{big}/events"])
+def test_ids_past_the_64_bit_range_are_404_not_500(clinic: Clinic, path: str) -> None:
+    r = clinic.a.get(API + path.format(big=2**70))
+    assert r.status_code == 404, r.text
+    r = clinic.a.post(API + f"/patients/{clinic.pa1}/calibrations/fr-fit", json={"session_ids": [2**70]})
+    assert r.status_code == 422 and "session_ids" in r.text

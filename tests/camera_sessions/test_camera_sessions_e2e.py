@@ -175,10 +175,13 @@ def test_camera_session_end_to_end(clinic):
     _api(clinic, "POST", f"/sessions/{sid}/stop")  # paused by now (the device went when the replay ended)
     wait_for(lambda: _api(clinic, "GET", f"/sessions/{sid}").json()["state"] == "stopped", 20, 0.2, "stopped")
     # live: model angles from the skeleton (arm raised: shoulder elevation well above rest) and both levels
-    last = frames[-1]
+    # (the recording starts and may end at rest: judge the most loaded frame, not whichever came last)
+    loaded = [f for f in frames if f.get("camera")]
+    assert loaded, "no clinician frame carried the torque level"
+    last = max(loaded, key=lambda f: f["camera"]["mvc_pct"])
     jsonschema.validate(last, json.loads((REPO_ROOT / "shared/schemas/ws_session_frame.schema.json").read_text()))
     assert set(last["camera"]) == set(TORQUE) and last["camera"]["mvc_pct"] > 5.0
-    assert last["pose_rad"][1] > 0.8 and max(last["fatigue"].values()) > 0.0
+    assert last["pose_rad"][1] > 0.8 and max(f["fatigue"][g] for f in frames for g in f["fatigue"]) > 0.0
     rows = list(csv.DictReader(io.StringIO(_api(clinic, "GET", f"/sessions/{sid}/samples",
                                                 params={"format": "csv"}).text)))
     assert len(rows) > 100

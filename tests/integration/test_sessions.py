@@ -78,6 +78,9 @@ class Clinic:
         body = {"patient_id": self.patient(), "device_id": device_id, "mode": mode, "targets": targets,
                 "version": "controller", "balancer": "predictive", "margin": 0.05, "max_duration_s": 300,
                 "rating_period_s": 1, **extra}
+        if device_id is not None:  # a restarted server sees the device once its Zenoh link is back
+            wait_for(lambda: any(d["id"] == device_id and d["online"] for d in self.api("GET", "/devices").json()),
+                     timeout_s=60, interval_s=0.1, what=f"{device_id} online")
         r = self.api("POST", "/sessions", json=body)
         assert r.status_code == 201, r.text
         assert r.json()["state"] == "created"

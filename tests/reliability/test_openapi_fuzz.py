@@ -23,10 +23,7 @@ EXAMPLES = os.environ.get("CUFFGUARD_SCHEMATHESIS_EXAMPLES", "3")
 CHECKS = "not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance"
 ST = shutil.which("st", path=str(Path(sys.executable).parent))
 #: Found by this test in routes owned elsewhere and reported (not fixed here); anything else fails.
-KNOWN = {
-    # text/csv export not declared in the route's OpenAPI responses (sessions route, reported 2026-12-16)
-    "GET /api/v1/sessions/{session_id}/samples: ST105 Undocumented Content-Type",
-}
+KNOWN: set[str] = set()
 
 
 @pytest.mark.skipif(ST is None, reason="schemathesis is not installed (pip install -e '.[dev]')")

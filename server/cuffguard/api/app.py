@@ -12,7 +12,7 @@ from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
 from cuffguard import __version__
-from cuffguard.api.errors import ERROR_RESPONSES
+from cuffguard.api.errors import ERROR_RESPONSES, out_of_range_id
 from cuffguard.api.routes import audit, auth, devices, health, patients, play, users, viz
 from cuffguard.api.routes import calibrations as calibration_routes
 from cuffguard.api.routes import sessions as sessions_routes
@@ -89,6 +89,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             db.close()
 
     app = FastAPI(title="CuffGuard", version=__version__, lifespan=lifespan)
+    app.add_exception_handler(OverflowError, out_of_range_id)
     app.include_router(health.router, prefix="/api/v1")
     app.include_router(devices.router, prefix="/api/v1", responses=ERROR_RESPONSES)
     for router in (auth.router, users.router, patients.router, audit.router):  # accounts (issue 9)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from fastapi import Request
+from fastapi.responses import JSONResponse
 from pydantic import BaseModel
 
 
@@ -30,3 +32,11 @@ ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     422: {"model": ErrorOut, "description": "the request is invalid"},
     429: {"model": ErrorOut, "description": "too many failed sign-ins; see Retry-After"},
 }
+
+
+def out_of_range_id(request: Request, exc: Exception) -> JSONResponse:
+    """An id past sqlite's 64-bit INTEGER range names nothing that can exist: the same 404 as any
+    unknown id (rather than a 500 from the driver). Other overflows are real errors and re-raised."""
+    if "SQLite INTEGER" not in str(exc):
+        raise exc
+    return JSONResponse({"detail": "not found"}, status_code=404)

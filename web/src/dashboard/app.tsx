@@ -1,6 +1,6 @@
 // Layout (header with navigation and the signed-in user) and the route table.
 import { useEffect, useState } from "preact/hooks";
-import { csrfToken, loginUrl, request, rememberLogin } from "../lib/api";
+import { csrfToken, loginUrl, request, rememberLogin, signedInHint } from "../lib/api";
 import type { LoginAnswer } from "../lib/rest";
 import { DevicesPage } from "./pages/devices";
 import { LoginPage } from "./pages/login";
@@ -41,7 +41,7 @@ function useSignedIn(): boolean {
   const [ok, setOk] = useState(csrfToken() !== null && user.value !== null);
   useEffect(() => {
     if (ok) return;
-    if (user.value === null) { navigate(loginUrl(), true); return; }
+    if (user.value === null && !signedInHint()) { navigate(loginUrl(), true); return; }
     let live = true;
     request<Partial<LoginAnswer>>("GET", "/auth/me", undefined, { redirectOn401: false })
       .then((ans) => {

@@ -50,6 +50,12 @@ export function rememberedUser<T>(): T | null {
   } catch { return null; }
 }
 
+/** True when the server's readable `cg_signed_in` hint cookie is here (set at sign-in beside the
+ *  HttpOnly session cookie, cleared at sign-out): worth asking GET /auth/me before /login. */
+export function signedInHint(): boolean {
+  return document.cookie.split(";").some((c) => c.trim().startsWith("cg_signed_in="));
+}
+
 /** Where to sign in from the current page (and come back afterwards). */
 export function loginUrl(): string {
   const here = location.pathname + location.search;

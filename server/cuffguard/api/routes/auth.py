@@ -18,6 +18,9 @@ from cuffguard.store.audit import AuditRepository
 from cuffguard.store.auth_sessions import AuthSessionRepository
 from cuffguard.store.users import MAX_PASSWORD_LENGTH, UserRepository
 
+#: Name of the readable "someone signed in here" cookie (value "1"; never a credential).
+SIGNED_IN_HINT = "cg_signed_in"
+
 router = APIRouter(tags=["auth"])
 BAD_CREDENTIALS = "wrong email or password"
 
@@ -62,6 +65,10 @@ async def login(body: LoginIn, request: Request, response: Response, db: DbDep) 
     cookie, session = AuthSessionRepository(db).create(user.id, settings.session_absolute_s, client=client)
     response.set_cookie(SESSION_COOKIE, cookie, max_age=int(settings.session_absolute_s), path="/",
                         httponly=True, samesite="strict", secure=cookie_secure(request))
+    # A readable hint (no secret: the HttpOnly cookie decides) that lets a page opened with only the
+    # cookies — a new tab, a link — ask GET /auth/me instead of sending the clinician to /login.
+    response.set_cookie(SIGNED_IN_HINT, "1", max_age=int(settings.session_absolute_s), path="/",
+                        httponly=False, samesite="strict", secure=cookie_secure(request))
     response.headers["Cache-Control"] = "no-store"
     audit.record(user.id, "auth.login", client=client)
     return {"user": user.public(), "csrf_token": session.csrf_token}
@@ -80,4 +87,5 @@ def logout(user: CurrentUserDep, request: Request, db: DbDep) -> Response:
     AuditRepository(db).record(user.id, "auth.logout", client=client_address(request))
     response = Response(status_code=status.HTTP_204_NO_CONTENT)
     response.delete_cookie(SESSION_COOKIE, path="/", httponly=True, samesite="strict", secure=cookie_secure(request))
+    response.delete_cookie(SIGNED_IN_HINT, path="/", samesite="strict", secure=cookie_secure(request))
     return response

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import threading
+from typing import Annotated
 
 from fastapi import APIRouter, HTTPException, Request, status
 from pydantic import BaseModel, ConfigDict, Field
@@ -51,7 +52,8 @@ class DynamometerIn(BaseModel):
 
 class FrFitIn(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    session_ids: list[int] = Field(min_length=1, max_length=20)
+    # ids are sqlite INTEGERs (64-bit): a larger number is no id, and is refused before any query.
+    session_ids: list[Annotated[int, Field(ge=1, le=2**63 - 1)]] = Field(min_length=1, max_length=20)
 
 
 def check_camera_session(db: Database, patient: Patient, calibration_id: int | None, device_kind: str) -> None:

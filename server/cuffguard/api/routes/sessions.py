@@ -199,10 +199,12 @@ def _csv_cell(x: float) -> str:
     return "" if not math.isfinite(x) else repr(float(x))
 
 
-@router.get("/sessions/{session_id}/samples", response_model=None)
+@router.get("/sessions/{session_id}/samples", response_model=None, responses={200: {
+    "description": "JSON: a page of rows; CSV: every row, streamed, one header naming columns and units",
+    "content": {"application/json": {}, "text/csv": {"schema": {"type": "string"}}}}})
 def session_samples(session_id: int, request: Request, user: CurrentUserDep, db: DbDep,
                     format: Annotated[Literal["csv", "json"], Query()] = "json",
-                    offset: Annotated[int, Query(ge=0)] = 0,
+                    offset: Annotated[int, Query(ge=0, le=2**63 - 1)] = 0,
                     limit: Annotated[int, Query(ge=1, le=10000)] = 1000) -> dict | StreamingResponse:
     rec, _ = open_session(db, user, session_id, f"session.samples.{format}", client_address(request))
     samples = SampleRepository(db)

@@ -96,6 +96,10 @@ function Plots({ s, d }: { s: Session; d: SessionData }) {
                          { label: "axial rotation", color: SERIES[4]! }]} data={pose} />
         </section>
       </div>
+      <section class="card" aria-labelledby="rv-h">
+        <h2 id="rv-h" class="card-title">3D view (scrub the session with its time slider)</h2>
+        <iframe class="viz" src={`/viz/${s.id}/`} title="3D view of the stored session: arm, robot and path" />
+      </section>
       <section class="card" aria-labelledby="rm-h">
         <h2 id="rm-h" class="card-title">Path on the fatigue map, per layer</h2>
         <PathMap x={thin(d.col(px), step)} y={thin(d.col(py), step)} layer={thin(d.col("layer"), step)}
