@@ -56,7 +56,15 @@ def test_replay_publishes_the_file_at_its_rate(zenoh_endpoint, tmp_path):
                                 device_side)
         adapter.connect()
         wait_for(lambda: adapter.publisher("skeleton").matching_status.matching, what="subscriber matched")
-        reply = next(iter(server.get(keys.key("info", "cam-1"), timeout=5.0)))
+        # The queryable reaches the server's peer independently of the publisher: ask until it answers.
+        replies: list = []
+
+        def answered() -> bool:
+            replies.extend(r for r in server.get(keys.key("info", "cam-1"), timeout=1.0) if r.ok is not None)
+            return bool(replies)
+
+        wait_for(answered, timeout_s=20, what="info reply")
+        reply = replies[0]
         info = codec.decode(reply.ok.payload.to_bytes(), DeviceInfo)
         assert (info.kind, info.adapter) == ("skeleton", "camera") and info.rate_hz >= 30.0
         stop = threading.Event()
