@@ -7,8 +7,8 @@ import pytest
 
 from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid, build_static_grid
 from cuffguard.fatigue.peternel import PeternelParams
+from cuffguard.game.pipeline import MuscleSample, Pipeline, PipelineConfig
 from cuffguard.game.rules import GameConfig
-from cuffguard.session.pipeline import MuscleSample, Pipeline, PipelineConfig
 from cuffguard.store.db import Database
 
 GROUPS = {"infraspinatus": ("Infraspinatus_I", "Infraspinatus_S"),

@@ -42,8 +42,8 @@ def _path(t: float) -> np.ndarray:
 
 
 def _pipeline(models, seed: int = 0):
+    from cuffguard.game.pipeline import Pipeline, PipelineConfig
     from cuffguard.game.rules import GameConfig
-    from cuffguard.session.pipeline import Pipeline, PipelineConfig
 
     targets = {"infraspinatus": 0.8, "supraspinatus": 0.8}
     return Pipeline(models.grid, models.params, targets, models.muscles(),

@@ -7,7 +7,7 @@ knows its static grid, the measured fatigue and the pose, never the true forces.
 every fatigue sample: its inputs change only then, so this equals a 30 Hz loop at a tenth of the cost.
 The player sees the board and the plot as they were ``reaction_s`` ago.
 
-The fatigue, balancer and game stages are :class:`cuffguard.session.pipeline.Pipeline`, the same step
+The fatigue, balancer and game stages are :class:`cuffguard.game.pipeline.Pipeline`, the same step
 live sessions run (there at the device's rate); the campaign adds the simulated player and its delayed view.
 """
 
@@ -26,9 +26,9 @@ from cuffguard.control.predictive import PredictiveConfig
 from cuffguard.fatigue.peternel import PeternelParams
 from cuffguard.game.laptop import LaptopConfig, step_dot
 from cuffguard.game.overshoot import group_overshoots, signed_overshoot
+from cuffguard.game.pipeline import BALANCERS, Pipeline, PipelineConfig, forces_only
 from cuffguard.game.players import BaselinePlayer, ControllerPlayer, PlayerConfig
 from cuffguard.game.rules import GameConfig
-from cuffguard.session.pipeline import BALANCERS, Pipeline, PipelineConfig, forces_only
 
 TrueForces = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 __all__ = ["BALANCERS", "CampaignConfig", "RunResult", "run_campaign"]

@@ -6,8 +6,8 @@ import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 
+from cuffguard.game.pipeline import BALANCERS
 from cuffguard.muscles.groups import PROTECTED_GROUPS
-from cuffguard.session.pipeline import BALANCERS
 
 VERSIONS = ("controller", "baseline")
 MAX_TARGET = 0.9

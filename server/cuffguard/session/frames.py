@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cuffguard.session.pipeline import Pipeline
+from cuffguard.game.pipeline import Pipeline
 
 #: Frame fields a patient may see (no clinical data beyond the game).
 PLAY_FIELDS = ("state", "t_s", "score", "layer", "n_layers", "player_xy", "enemy_xy", "bonus_xy", "board_seq",

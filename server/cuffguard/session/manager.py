@@ -12,13 +12,13 @@ import time
 
 import numpy as np
 
+from cuffguard.game.pipeline import Pipeline, PipelineConfig
 from cuffguard.game.rules import GameConfig
 from cuffguard.session.camera_stage import camera_stage_for
 from cuffguard.session.config import SessionConfig
 from cuffguard.session.device_hub import DeviceHub
 from cuffguard.session.device_setup import reported_setup, robot_setup, setup_json
 from cuffguard.session.models import ModelStore
-from cuffguard.session.pipeline import Pipeline, PipelineConfig
 from cuffguard.session.runner import SessionRunner
 from cuffguard.store.db import Database
 from cuffguard.store.samples import SampleRepository

@@ -16,7 +16,7 @@ import numpy as np
 from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid
 from cuffguard.fatigue.muscle_groups import thesis_params
 from cuffguard.fatigue.peternel import PeternelParams
-from cuffguard.session.pipeline import MuscleSample
+from cuffguard.game.pipeline import MuscleSample
 
 if TYPE_CHECKING:
     from cuffguard.muscles.table import GeometryTable
@@ -25,7 +25,7 @@ log = logging.getLogger(__name__)
 
 
 class SolverMuscles:
-    """The RMR solver as a pipeline :data:`~cuffguard.session.pipeline.MuscleModel` (grid bundle order)."""
+    """The RMR solver as a pipeline :data:`~cuffguard.game.pipeline.MuscleModel` (grid bundle order)."""
 
     def __init__(self, solver, bundle_names: tuple[str, ...]) -> None:
         self.solver = solver

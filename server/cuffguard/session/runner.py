@@ -29,11 +29,11 @@ from cuffguard.biomech.robot_angles import BraceGeometry
 from cuffguard.bus import codec
 from cuffguard.bus.messages import PoseIntent, RobotCmd, RobotState
 from cuffguard.game.laptop import LaptopConfig, step_dot
+from cuffguard.game.pipeline import Pipeline
 from cuffguard.session.camera_stage import CameraStage
 from cuffguard.session.device_hub import DeviceHub, Received, Subscription
 from cuffguard.session.device_setup import angles_of, arm_wrench_of
 from cuffguard.session.frames import FrameContext, board_message, sample_columns, sample_values, session_frame
-from cuffguard.session.pipeline import Pipeline
 from cuffguard.store.samples import SampleRepository
 from cuffguard.store.sessions import SessionRepository
 
