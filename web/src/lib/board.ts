@@ -4,20 +4,14 @@
 // Board coordinates: x = plane of elevation, y = shoulder elevation, both in radians (SI); the
 // limits without a board are the thesis range of motion (Engbers 2025, Table II).
 
+import type { WsBoard } from "../contracts";
+
 export const LIMITS_DEG = { pe: [-80, 80], se: [0, 144], ar: [-80, 90] } as const;
 export const toDeg = (rad: number): number => (rad * 180) / Math.PI;
 const toRad = (deg: number): number => (deg * Math.PI) / 180;
 
-export interface BoardData {
-  board_seq: number;
-  layer: number;
-  n_layers: number;
-  plane_elv_rad: number[];
-  shoulder_elv_rad: number[];
-  axial_rot_rad: number[];
-  allowed: number[][];
-  intensity: number[][];
-}
+/** A board slice as the server sends it (the generated `ws_board` contract, without its tag). */
+export type BoardData = Omit<WsBoard, "type">;
 
 export interface Pieces {
   player_xy: number[];
