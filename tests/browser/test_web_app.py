@@ -181,8 +181,10 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.wait_for_url(re.compile(r"/sessions/\d+$"))
         session_id = int(page.url.rsplit("/", 1)[1])
 
-        # Live view: the patient link, Start, the 3D view's slot.
-        assert "/viz/" in (page.locator("iframe").get_attribute("src") or "")
+        # Live view: the patient link, Start, the 3D view on request (software WebGL costs a core).
+        assert page.locator("iframe").count() == 0
+        assert page.get_by_role("link", name="Open the 3D view in a new tab").get_attribute("href") == \
+            f"/viz/{session_id}/"
         page.get_by_role("button", name="Make patient link").click()
         link = page.get_by_label(re.compile("Send this to the patient")).input_value()
         assert re.search(r"/play/[\w-]+$", link)

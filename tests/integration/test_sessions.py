@@ -121,6 +121,18 @@ def clinic(tmp_path_factory) -> Iterator[Clinic]:
         stop_process(c.proc)
 
 
+@pytest.fixture(autouse=True)
+def _stop_leftover_sessions(clinic) -> Iterator[None]:
+    """A test that failed half-way must not leave its session running (and loading the machine) for the next."""
+    yield
+    try:
+        for s in clinic.api("GET", "/sessions").json():
+            if s["state"] in ("running", "paused"):
+                clinic.api("POST", f"/sessions/{s['id']}/stop")
+    except (httpx.HTTPError, ValueError):  # the test left the server down: nothing runs
+        pass
+
+
 @pytest.fixture(scope="module")
 def kuka(clinic) -> Iterator[str]:
     device = "it-kuka"
@@ -210,7 +222,10 @@ def test_laptop_session_from_post_to_completed(clinic) -> None:
 
 
 def test_robot_session_with_the_virtual_patient(clinic, kuka) -> None:
-    sid = clinic.session("robot", kuka)
+    # This checks the flow (robot → server → bot → completed, stored); how well the balancer keeps the
+    # overshoot down is measured by `simulate` and the acceptance check. Targets this small are reached in
+    # seconds, faster than an arm moves across the board, so the safety margin is widened here.
+    sid = clinic.session("robot", kuka, margin=0.5)
     bot = clinic.bot(sid, seed=5)
     assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
     url = clinic.base.replace("http", "ws") + f"/api/v1/sessions/{sid}/live"

@@ -24,6 +24,21 @@ def test_observe_integrates_fatigue_and_counts_failed_frames(grid, params) -> No
     assert np.all(np.isfinite(pipe.v)) and np.all(pipe.v > 0)
 
 
+def test_held_samples_integrate_the_last_forces_without_solving(grid, params) -> None:
+    held = make_pipeline(grid, params)
+    held.hold(0.01)  # nothing solved yet: nothing to hold, but counted
+    assert held.held_samples == 1 and np.all(held.v == 0)
+    solved = make_pipeline(grid, params)
+    held.observe(POSE, np.zeros(3), 0.01)
+    solved.observe(POSE, np.zeros(3), 0.01)
+    for _ in range(4):  # a constant pose: holding its forces is what solving it again gives
+        held.hold(0.01)
+        solved.observe(POSE, np.zeros(3), 0.01)
+    np.testing.assert_allclose(held.v, solved.v, rtol=1e-9, atol=1e-12)
+    assert held.samples == 1 and solved.samples == 5 and held.result()["held_samples"] == 5
+    assert np.all(held.v > 0)
+
+
 def test_balancer_runs_only_on_new_fatigue_and_at_most_at_its_rate(grid, params) -> None:
     pipe = make_pipeline(grid, params)
     assert not pipe.balance(POSE, 0.5)  # no new fatigue yet

@@ -61,6 +61,7 @@ def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
     page.get_by_label("Password").fill(TEST_PASSWORD)
     page.get_by_role("button", name="Sign in").click()
     page.wait_for_url(f"**/sessions/{sid}", timeout=30_000)
+    page.get_by_role("button", name="Show 3D view").click()  # on request; remembered in this browser
     iframe = page.locator("iframe[src*='/viz/']")
     iframe.wait_for(state="attached", timeout=30_000)
     assert iframe.get_attribute("src") == f"/viz/{sid}/"

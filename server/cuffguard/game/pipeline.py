@@ -114,6 +114,8 @@ class Pipeline:
         self.levels = group_levels(grid, self.v)
         self.solver_failures = 0
         self.samples = 0
+        self.held_samples = 0
+        self._forces: Array | None = None  # the last good muscle forces [N], held by :meth:`hold`
         self.out = self._background(self.q, 0.0)
         self.board_seq = 0
         self._fresh = False
@@ -134,10 +136,26 @@ class Pipeline:
             self.solver_failures += 1
             return False
         self.v = step(self.v, forces, dt_s, self.params)
+        self._forces = forces
         self.activations = None if sample.activations is None else np.asarray(sample.activations, dtype=float)
         self.levels = group_levels(self.grid, self.v)
         self._fresh = True
         return True
+
+    def hold(self, dt_s: float) -> None:
+        """One device sample that is not solved: the last good forces held over ``dt_s`` [s].
+
+        A live runner that fell behind (a starved thread with a backlog of samples) solves only the
+        newest samples and holds the forces over the older ones, so fatigue still integrates all of
+        the session's time and the runner catches up; counted in ``held_samples``."""
+        if not dt_s >= 0:
+            raise ValueError(f"dt_s must be non-negative, got {dt_s}")
+        self.held_samples += 1
+        if self._forces is None:  # nothing solved yet: nothing to hold
+            return
+        self.v = step(self.v, self._forces, dt_s, self.params)
+        self.levels = group_levels(self.grid, self.v)
+        self._fresh = True
 
     # -- stage 2: balancer ---------------------------------------------------------------------------
     def _background(self, q: Array, t_s: float) -> BalancerOutput:
@@ -202,4 +220,5 @@ class Pipeline:
         return {"overshoot": overshoot, "thesis_overshoot": thesis, "final_fatigue": dict(self.levels),
                 "max_fatigue": dict(s.max_levels), "duration_s": s.t_s, "score": s.score,
                 "end_reason": end_reason or s.reason or "stopped", "hits": s.hits, "bonuses": s.bonuses,
-                "bad_fraction": s.bad_s / max(s.t_s, 1e-9), "solver_failures": self.solver_failures}
+                "bad_fraction": s.bad_s / max(s.t_s, 1e-9), "solver_failures": self.solver_failures,
+                "held_samples": self.held_samples}

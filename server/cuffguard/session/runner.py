@@ -3,7 +3,8 @@
 The thread (never the asyncio loop, never a Zenoh callback) wakes on each device sample (a
 :class:`~cuffguard.session.device_hub.Subscription`) or on its own timer and, in order: applies
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
-(:meth:`Pipeline.observe`, at the device's rate), checks the device (liveliness gone or no sample for
+(:meth:`Pipeline.observe`, at the device's rate; a backlog past ``MAX_SOLVES_PER_WAKE`` samples, which
+only a starved thread builds up, is held with the last forces instead), checks the device (liveliness gone or no sample for
 ``LOST_S`` → paused; "back" after ``BACK_S`` of regular samples), sends the robot a heartbeat every
 ``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when due, ≥ 10 Hz) and one
 game frame, then publishes the newest frame. Samples and events are written in one transaction
@@ -45,6 +46,9 @@ LOST_S = 0.25
 BACK_S = 1.0
 FLUSH_S = 0.5
 MAX_DT_S = 0.1
+#: Samples solved per wake-up at most; a backlog beyond (a starved thread) is held, not solved, so the
+#: loop stays responsive (device-lost checks, heartbeats, frames) and catches up (Pipeline.hold).
+MAX_SOLVES_PER_WAKE = 8
 #: A join link still shows the final score (an ``end`` message, no game) this long after the end [s].
 TOKEN_GRACE_S = 300.0
 END_STATES = {"completed": "completed", "safety_stop": "safety_stop", "timeout": "stopped"}
@@ -304,8 +308,10 @@ class SessionRunner:
     def _drain_device(self) -> None:
         if self._sub is None:
             return
-        for item in self._sub.drain():
-            self._on_sample(item)
+        items = self._sub.drain()
+        first_solved = len(items) - MAX_SOLVES_PER_WAKE
+        for k, item in enumerate(items):
+            self._on_sample(item, solve=k >= first_solved)
         ok = self._device_ok()
         now = time.monotonic()
         if ok and not self._device_online:
@@ -323,7 +329,7 @@ class SessionRunner:
             if not ok and self.state == "running":
                 self._set_state("paused", "pause", {"by": "safety", "reason": "device lost"})
 
-    def _on_sample(self, item: Received) -> None:
+    def _on_sample(self, item: Received, solve: bool = True) -> None:
         msg = item.msg
         try:
             q = angles_of(msg, self.setup) if self.camera is None else self.camera.angles_of(msg, self.setup)
@@ -344,7 +350,10 @@ class SessionRunner:
         if prev is None:
             return
         dt = min(max((msg.t_ns - prev[1]) * 1e-9, 1e-3), MAX_DT_S)
-        self.pipe.observe(q, (q - prev[0]) / dt, dt, wrench)
+        if solve:
+            self.pipe.observe(q, (q - prev[0]) / dt, dt, wrench)
+        else:
+            self.pipe.hold(dt)
 
     # game ----------------------------------------------------------------------------------------------
     def _tick(self, dt: float) -> None:

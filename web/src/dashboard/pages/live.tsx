@@ -9,6 +9,7 @@ import type { SessionFrame } from "../../lib/messages";
 import { ENDED, type Patient, type Session } from "../../lib/rest";
 import { Mirror } from "../components/mirror";
 import { Plot, type SeriesDef } from "../components/plot";
+import { VizFrame } from "../components/viz-frame";
 import { eventText, LiveModel, topOf } from "../live-model";
 import { PatientLink } from "./patient-link";
 
@@ -143,7 +144,7 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
         </section>
         <section class="card span-3d" aria-labelledby="viz-h">
           <h2 id="viz-h" class="card-title">3D view</h2>
-          <iframe class="viz" src={`/viz/${session.id}/`} title="3D view of the arm, robot and fatigue grid" />
+          <VizFrame sessionId={session.id} title="3D view of the arm, robot and fatigue grid" />
         </section>
       </div>
     </>

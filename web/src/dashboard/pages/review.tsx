@@ -10,6 +10,7 @@ import type { Patient, Session, SessionEvent } from "../../lib/rest";
 import { Problem, useLoad } from "../components/common";
 import { PathMap } from "../components/path-map";
 import { Plot, type SeriesDef } from "../components/plot";
+import { VizFrame } from "../components/viz-frame";
 import { eventText, topOf } from "../live-model";
 import { Link } from "../router";
 import { fatiguePlot, isRating, loadSessionData, markers, ratingValue, type SessionData, stride, thin } from "../session-data";
@@ -98,7 +99,7 @@ function Plots({ s, d }: { s: Session; d: SessionData }) {
       </div>
       <section class="card" aria-labelledby="rv-h">
         <h2 id="rv-h" class="card-title">3D view (scrub the session with its time slider)</h2>
-        <iframe class="viz" src={`/viz/${s.id}/`} title="3D view of the stored session: arm, robot and path" />
+        <VizFrame sessionId={s.id} title="3D view of the stored session: arm, robot and path" />
       </section>
       <section class="card" aria-labelledby="rm-h">
         <h2 id="rm-h" class="card-title">Path on the fatigue map, per layer</h2>
