@@ -51,15 +51,39 @@ REFERENCE_AXES = (
 
 def _axis_rotation(axis: Array, angle: float) -> Array:
     """Rotation matrix about a unit ``axis`` by ``angle`` [rad] (Rodrigues)."""
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+    x, y, z = (float(a) for a in axis)
+    return np.array(_rot((x, y, z), angle), dtype=float)
 
 
-def _angle_about(axis: Array, a: Array, b: Array) -> float:
+# The inverse runs once per device sample (200 Hz per robot session): on 3-vectors, plain float
+# arithmetic is about 20× faster than numpy's per-call overhead, so the helpers below use tuples.
+Vec = tuple[float, float, float]
+
+
+def _dot(a: Vec, b: Vec) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a: Vec, b: Vec) -> Vec:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _rot(a: Vec, angle: float) -> tuple[Vec, Vec, Vec]:
+    """Rodrigues as R = cos·I + sin·[a]× + (1 − cos)·a·aᵀ, rows as tuples."""
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    x, y, z = a
+    return ((c + t * x * x, t * x * y - s * z, t * x * z + s * y),
+            (t * x * y + s * z, c + t * y * y, t * y * z - s * x),
+            (t * x * z - s * y, t * y * z + s * x, c + t * z * z))
+
+
+def _angle_about(axis: Vec, a: Vec, b: Vec) -> float:
     """Angle [rad] of the rotation about ``axis`` taking the direction of a into that of b."""
-    pa, pb = a - (a @ axis) * axis, b - (b @ axis) * axis
-    return math.atan2(float(axis @ np.cross(pa, pb)), float(pa @ pb))
+    da, db = _dot(a, axis), _dot(b, axis)
+    pa = (a[0] - da * axis[0], a[1] - da * axis[1], a[2] - da * axis[2])
+    pb = (b[0] - db * axis[0], b[1] - db * axis[1], b[2] - db * axis[2])
+    return math.atan2(_dot(axis, _cross(pa, pb)), _dot(pa, pb))
 
 
 @dataclass(frozen=True)
@@ -92,9 +116,9 @@ REFERENCE_FRAME = ModelFrame(np.array(REFERENCE_PARENT_ROTATION), np.array(REFER
 
 def _rotation(r: ArrayLike) -> Array:
     m = np.asarray(r, dtype=float)
-    if m.shape != (3, 3) or not np.all(np.isfinite(m)):
+    if m.shape != (3, 3) or not np.isfinite(m).all():
         raise ValueError(f"rotation must be a finite 3×3 matrix, got shape {m.shape}")
-    if not np.allclose(m @ m.T, np.eye(3), atol=1e-6) or np.linalg.det(m) < 0:
+    if float(np.abs(m @ m.T - np.eye(3)).max()) > 1e-6 or np.linalg.det(m) < 0:
         raise ValueError("rotation must be orthonormal with determinant +1")
     return m
 
@@ -109,18 +133,25 @@ def model_q_to_humerus_rotation(q: ArrayLike, frame: ModelFrame = REFERENCE_FRAM
             @ _axis_rotation(a3, float(v[2])))
 
 
-def _branch(r_p: Array, a1: Array, a2: Array, a3: Array, sign: float) -> Array:
-    v = r_p @ a3
-    alpha, beta = float(a1 @ v), float(a2 @ a3)
-    g2 = 1.0 - alpha * alpha - beta * beta  # < 0: unreachable exactly; γ = 0 is the nearest reachable
-    z = alpha * a1 + beta * a2 + sign * math.sqrt(max(g2, 0.0)) * np.cross(a1, a2)
+def _branch(r_p: tuple[Vec, Vec, Vec], a1: Vec, a2: Vec, a3: Vec, sign: float) -> tuple[float, float, float]:
+    v: Vec = (_dot(r_p[0], a3), _dot(r_p[1], a3), _dot(r_p[2], a3))
+    alpha, beta = _dot(a1, v), _dot(a2, a3)
+    g = sign * math.sqrt(max(1.0 - alpha * alpha - beta * beta, 0.0))  # 1 − α² − β² < 0: γ = 0 is the nearest
+    n = _cross(a1, a2)
+    z: Vec = (alpha * a1[0] + beta * a2[0] + g * n[0], alpha * a1[1] + beta * a2[1] + g * n[1],
+              alpha * a1[2] + beta * a2[2] + g * n[2])
     se = _angle_about(a2, a3, z)
-    pe = _angle_about(a1, z, v) if np.linalg.norm(z - (z @ a1) * a1) > 1e-9 else 0.0
-    rest = (_axis_rotation(a1, pe) @ _axis_rotation(a2, se)).T @ r_p
-    # rest is a rotation about a3: its angle from the skew part along a3 and the trace.
-    skew = np.array([rest[2, 1] - rest[1, 2], rest[0, 2] - rest[2, 0], rest[1, 0] - rest[0, 1]])
-    ar = math.atan2(0.5 * float(skew @ a3), 0.5 * (float(np.trace(rest)) - 1.0))
-    return np.array([pe, se, ar])
+    za = _dot(z, a1)
+    off_axis = math.sqrt(sum((z[i] - za * a1[i]) ** 2 for i in range(3)))
+    pe = _angle_about(a1, z, v) if off_axis > 1e-9 else 0.0
+    # rest = (R(a₁, pe)·R(a₂, se))ᵀ·R_p is a rotation about a₃: its angle from the skew part along a₃
+    # and the trace.
+    r1, r2 = _rot(a1, pe), _rot(a2, se)
+    m = [[sum(r1[i][k] * r2[k][j] for k in range(3)) for j in range(3)] for i in range(3)]  # R(a₁)·R(a₂)
+    rest = [[sum(m[k][i] * r_p[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+    skew: Vec = (rest[2][1] - rest[1][2], rest[0][2] - rest[2][0], rest[1][0] - rest[0][1])
+    ar = math.atan2(0.5 * _dot(skew, a3), 0.5 * (rest[0][0] + rest[1][1] + rest[2][2] - 1.0))
+    return pe, se, ar
 
 
 def humerus_rotation_to_model_q(r_thorax_humerus: ArrayLike, frame: ModelFrame = REFERENCE_FRAME) -> Array:
@@ -131,11 +162,12 @@ def humerus_rotation_to_model_q(r_thorax_humerus: ArrayLike, frame: ModelFrame =
     cannot point its axial axis within asin(|a₂·a₃|) (4.9° for the reference model) of the
     plane-of-elevation axis a₁; such orientations map to the nearest reachable one (γ = 0).
     """
-    r_p = frame.parent_rotation.T @ _rotation(r_thorax_humerus)
-    a1, a2, a3 = frame.axes
+    rows = (frame.parent_rotation.T @ _rotation(r_thorax_humerus)).tolist()
+    r_p = (tuple(rows[0]), tuple(rows[1]), tuple(rows[2]))
+    a1, a2, a3 = (tuple(a) for a in frame.axes.tolist())
     candidates = [_branch(r_p, a1, a2, a3, s) for s in (1.0, -1.0)]
     candidates.sort(key=lambda c: (c[1] < 0.0, abs(c[0])))
-    return candidates[0]
+    return np.array(candidates[0])
 
 
 __all__ = ["REFERENCE_FRAME", "ModelFrame", "humerus_rotation_to_model_q", "model_q_to_humerus_rotation"]

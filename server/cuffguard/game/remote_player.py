@@ -4,6 +4,10 @@ It rebuilds what a patient sees from ``board`` and ``play_frame`` messages (the 
 unseen layers count as all black) and lets :class:`~cuffguard.game.players.ControllerPlayer` decide.
 Laptop sessions get ``pointer`` and ``layer`` replies (one layer key per ``key_interval_s``), robot
 and camera sessions ``intent`` poses [rad] (the dot's aim and the chosen layer's axial rotation).
+A patient moving a robot or tracked by a camera does not land exactly where they aim; they see where
+the dot went and push further. So the device intent carries a correction that integrates the seen
+error (aim − dot, and the layer's axial rotation vs the wanted one) at ``CORRECTION_GAIN`` per second,
+clipped to ``MAX_CORRECTION_RAD`` (an integral action: it stays while on target).
 Exertion ratings (0–10) when prompted: a made-up rising rating with noise (a behavioural stand-in,
 not a fatigue model; the patient sees no fatigue values).
 """
@@ -19,6 +23,9 @@ from cuffguard.game.bonus import Bonus
 from cuffguard.game.players import ControllerPlayer, PlayerConfig
 
 SEND_PERIOD_S = 1.0 / 20.0
+#: How fast the simulated patient corrects a seen aiming error on a device [1/s], and by how much at most [rad].
+CORRECTION_GAIN = 1.5
+MAX_CORRECTION_RAD = np.radians(35.0)
 
 
 class RemotePlayer:
@@ -37,6 +44,8 @@ class RemotePlayer:
         self._last_key_t = -np.inf
         self._sweep = 1
         self._last_frame: dict | None = None
+        self._correction = np.zeros(3)
+        self._last_t: float | None = None
 
     def handle(self, msg: dict) -> list[dict]:
         """Replies to one server message."""
@@ -112,10 +121,24 @@ class RemotePlayer:
                 self._last_key_t = t
         else:
             k = int(np.clip(want, 0, axes.axial_rot.size - 1))
-            out.append({"type": "intent", "pose_rad": [float(intent.mouse_xy[0]), float(intent.mouse_xy[1]),
-                                                        float(axes.axial_rot[k])]})
+            aim = np.array([intent.mouse_xy[0], intent.mouse_xy[1], axes.axial_rot[k]], dtype=float)
+            pose = self._corrected(aim, q, t)
+            out.append({"type": "intent", "pose_rad": [float(x) for x in pose]})
         self.counts["inputs"] += len(out)
         return out
+
+    def _corrected(self, aim: np.ndarray, seen: np.ndarray, t: float) -> np.ndarray:
+        """The device intent: the aim plus the integrated seen error (module docstring)."""
+        dt = 0.0 if self._last_t is None else float(np.clip(t - self._last_t, 0.0, 0.5))
+        self._last_t = t
+        assert self.board is not None
+        ar = self.board.axes.axial_rot
+        step = float(ar[1] - ar[0]) if ar.size > 1 else 1.0
+        error = aim - seen
+        error[2] = 0.0 if abs(error[2]) < 0.5 * step else error[2]  # the layer shows ar to within a layer
+        self._correction = np.clip(self._correction + CORRECTION_GAIN * dt * error, -MAX_CORRECTION_RAD,
+                                   MAX_CORRECTION_RAD)
+        return aim + self._correction
 
     def summary(self) -> dict:
         end = self.end or {}

@@ -3,8 +3,8 @@
 The thread (never the asyncio loop, never a Zenoh callback) wakes on each device sample (a
 :class:`~cuffguard.session.device_hub.Subscription`) or on its own timer and, in order: applies
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
-(:meth:`Pipeline.observe`, at the device's rate; a backlog past ``MAX_SOLVES_PER_WAKE`` samples, which
-only a starved thread builds up, is held with the last forces instead), checks the device (liveliness gone or no sample for
+(:meth:`Pipeline.observe`, at the device's rate; samples that waited past ``MAX_LAG_S``, which only a
+starved thread lets happen, are held with the last forces instead), checks the device (liveliness gone or no sample for
 ``LOST_S`` → paused; "back" after ``BACK_S`` of regular samples), sends the robot a heartbeat every
 ``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when due, ≥ 10 Hz) and one
 game frame, then publishes the newest frame. Samples and events are written in one transaction
@@ -46,9 +46,11 @@ LOST_S = 0.25
 BACK_S = 1.0
 FLUSH_S = 0.5
 MAX_DT_S = 0.1
-#: Samples solved per wake-up at most; a backlog beyond (a starved thread) is held, not solved, so the
-#: loop stays responsive (device-lost checks, heartbeats, frames) and catches up (Pipeline.hold).
-MAX_SOLVES_PER_WAKE = 8
+#: A sample that waited longer than this [s] (a starved thread's backlog) is held, not solved, unless it
+#: is among the newest ``MIN_SOLVED`` of its batch: the loop stays responsive (device-lost checks,
+#: heartbeats, frames) and catches up (Pipeline.hold). A burst of fresh samples is solved in full.
+MAX_LAG_S = 0.1
+MIN_SOLVED = 4
 #: A join link still shows the final score (an ``end`` message, no game) this long after the end [s].
 TOKEN_GRACE_S = 300.0
 END_STATES = {"completed": "completed", "safety_stop": "safety_stop", "timeout": "stopped"}
@@ -309,9 +311,9 @@ class SessionRunner:
         if self._sub is None:
             return
         items = self._sub.drain()
-        first_solved = len(items) - MAX_SOLVES_PER_WAKE
+        newest = len(items) - MIN_SOLVED
         for k, item in enumerate(items):
-            self._on_sample(item, solve=k >= first_solved)
+            self._on_sample(item, solve=k >= newest or time.monotonic() - item.arrival <= MAX_LAG_S)
         ok = self._device_ok()
         now = time.monotonic()
         if ok and not self._device_online:
