@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import standin_forces
+from tests.game.conftest import standin_forces
 from cuffguard.game.campaign import CampaignConfig, run_campaign
 from cuffguard.game.rules import GameConfig
 
