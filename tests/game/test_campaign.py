@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.game.conftest import standin_forces
 from cuffguard.game.campaign import CampaignConfig, run_campaign
 from cuffguard.game.rules import GameConfig
+from tests.game.conftest import standin_forces
 
 SHORT = {"infraspinatus": 0.08, "supraspinatus": 0.08}
 

@@ -40,7 +40,9 @@ export interface Calibration {
   id: number;
   patient_id: number;
   kind: "tmax" | "fr_fit";
-  values: Record<string, number | string | null>;
+  /** Numbers and labels; a strength test also keeps its evidence series (`evidence_*` arrays), an F/R fit its
+   *  `sessions`. */
+  values: Record<string, number | string | null | boolean | (number | string)[]>;
   evidence_session_id: number | null;
   created_at: string | number;
 }
@@ -116,3 +118,76 @@ export interface DeviceSummary {
 }
 
 export const ENDED: ReadonlySet<SessionState> = new Set(["completed", "stopped", "safety_stop", "interrupted"]);
+
+// Camera calibration (server/cuffguard/api/routes/calibrations.py; docs/camera-sessions.md).
+
+/** Phase of a strength test: `waiting` for a horizontal arm, `holding`, then `done` or `refused`. */
+export type StrengthPhase = "waiting" | "holding" | "done" | "refused";
+
+/** The newest camera frame of a strength test (only `t_s` and `tracking` when the arm was not tracked). */
+export interface StrengthLive {
+  t_s?: number;
+  tracking?: boolean;
+  /** Elevation of shoulder → hand minus 90° [deg]: negative = below horizontal. */
+  deviation_deg?: number;
+  torque_nm?: number;
+  /** Time since the hold began [s] (0 while waiting). */
+  hold_s?: number;
+}
+
+export interface StrengthResult {
+  method: "hold";
+  tmax_nm: number;
+  tavg_nm: number;
+  endurance_s: number;
+  mvc_pct: number;
+  held_kg: number;
+  /** How the hold ended: "the arm dropped" or "stopped by the clinician". */
+  end: string;
+  mean_deviation_deg: number;
+  frames: number;
+  skipped_frames: number;
+}
+
+export interface StrengthTest {
+  id: number;
+  patient_id: number;
+  device_id: string;
+  held_weight_kg: number;
+  apply: boolean;
+  state: StrengthPhase;
+  /** Why the test was refused (hold too short, arm not horizontal, tracking lost, …). */
+  reason: string | null;
+  live: StrengthLive;
+  frames: number;
+  skipped_frames: number;
+  result: StrengthResult | null;
+  calibration_id: number | null;
+  created_at: number;
+}
+
+export interface NewStrengthTest {
+  device_id: string;
+  held_weight_kg?: number;
+  apply?: boolean;
+}
+
+export interface DynamometerAnswer {
+  id: number;
+  patient_id: number;
+  kind: "tmax";
+  values: { method: "dynamometer"; fmax_n: number; tmax_nm: number };
+  applied: boolean;
+}
+
+export interface FrFitAnswer {
+  id: number;
+  patient_id: number;
+  kind: "fr_fit";
+  values: { F: number; R: number; rmse: number; sessions: number[]; n_ratings: number; evaluations: number;
+            method: string };
+  evidence_session_id: number;
+}
+
+/** Default hand weight of the strength test by sex [kg] (Jang et al. 2017; the server's default too). */
+export const HOLD_WEIGHT_KG: Readonly<Record<Patient["sex"], number>> = { male: 2.27, female: 1.36 };
