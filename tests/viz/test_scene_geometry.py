@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from cuffguard.biomech.model_angles import humerus_rotation_to_model_q, model_q_to_humerus_rotation
@@ -98,6 +98,7 @@ def test_left_arm_is_mirrored_in_the_sagittal_plane():
 
 @settings(max_examples=60, deadline=None)
 @given(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)).filter(lambda v: np.linalg.norm(v) > 1e-3))
+@example((0.0, 1e-5, -1.0))  # nearly −z: once mapped to an exact half turn, 1e-5 off
 def test_quat_z_to_rotates_z_onto_the_direction(v):
     d = np.asarray(v) / np.linalg.norm(v)
     q = sg.quat_z_to(v)

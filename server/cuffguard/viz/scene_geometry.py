@@ -143,8 +143,10 @@ def quat_z_to(direction: ArrayLike) -> Array:
     if not np.isfinite(n) or n == 0.0:
         raise ValueError(f"direction must be a non-zero finite 3-vector, got {direction!r}")
     d = d / n
-    w = 1.0 + d[2]
-    if w < 1e-9:  # antiparallel: half turn about x
+    side = float(d[0] * d[0] + d[1] * d[1])
+    # 1 + z·d, without the cancellation near −z: 1 + d_z = (d_x² + d_y²) / (1 − d_z) on the unit sphere.
+    w = 1.0 + d[2] if d[2] >= 0.0 else side / (1.0 - d[2])
+    if side == 0.0 and d[2] < 0.0:  # exactly antiparallel: any half turn, about x
         return np.array([0.0, 1.0, 0.0, 0.0])
     q = np.array([w, -d[1], d[0], 0.0])  # (1 + z·d, z × d)
     return q / np.linalg.norm(q)
