@@ -212,6 +212,12 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.set_viewport_size(TABLET)
         shot(page, "live-1024")
         page.set_viewport_size(DESKTOP)
+        # Opened again mid-session (another clinician, a reload), the page loads the stored history:
+        # any refused request would be a console error, checked at the end.
+        with page.expect_response(lambda r: "/samples?" in r.url) as history:
+            page.reload()
+        assert history.value.status == 200, history.value.status
+        page.locator("figure.plot canvas").first.wait_for()
 
         # Pause (a stuttering device may have paused it already), then stop: the page becomes the review.
         _press_until(page, "Pause", until="Resume")

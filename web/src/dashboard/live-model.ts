@@ -77,24 +77,31 @@ export class LiveModel {
     this.dirty = true;
   }
 
-  /** History since the start (for a page opened mid-session), from the stored samples. */
+  /** History since the start (for a page opened mid-session), from the stored samples (pages of at
+   *  most 10,000 rows, the API's limit), up to the first live frame; the newest MAX_POINTS are kept. */
   private async backfill(): Promise<void> {
     try {
-      const page = await api.get<SamplesPage>(`/sessions/${this.sessionId}/samples?format=json&offset=0&limit=20000`);
-      const ti = page.columns.indexOf("t_s");
-      const gi = this.groups.map((g) => page.columns.indexOf(`fatigue_${g}`));
-      if (ti < 0 || !page.rows.length) return;
       const first = this.t[0] ?? Infinity;
       const t: number[] = [];
       const s: number[][] = this.groups.map(() => []);
-      for (const row of page.rows) {
-        const tv = Number(row[ti]);
-        if (!(tv < first)) break;
-        t.push(tv);
-        gi.forEach((c, i) => s[i]!.push(c >= 0 ? Number(row[c]) : NaN));
+      let offset: number | null = 0;
+      for (let guard = 0; offset !== null && guard < 100; guard++) {
+        const page: SamplesPage = await api.get<SamplesPage>(
+          `/sessions/${this.sessionId}/samples?format=json&offset=${offset}&limit=10000`);
+        const ti = page.columns.indexOf("t_s");
+        const gi = this.groups.map((g) => page.columns.indexOf(`fatigue_${g}`));
+        if (ti < 0) return;
+        offset = page.rows.length ? page.next_offset : null;
+        for (const row of page.rows) {
+          const tv = Number(row[ti]);
+          if (!(tv < first)) { offset = null; break; }
+          t.push(tv);
+          gi.forEach((c, i) => s[i]!.push(c >= 0 ? Number(row[c]) : NaN));
+        }
       }
-      this.t.unshift(...t);
-      s.forEach((vals, i) => this.series[i]!.unshift(...vals));
+      const from = Math.max(0, t.length - Math.max(0, MAX_POINTS - this.t.length));
+      this.t.unshift(...t.slice(from));
+      s.forEach((vals, i) => this.series[i]!.unshift(...vals.slice(from)));
       this.dirty = true;
     } catch { /* the live stream is enough */ }
   }

@@ -67,6 +67,11 @@ function PoseForce({ f }: { f: SessionFrame | null }) {
       <dt>Axial rotation</dt><dd>{deg(f?.pose_rad[2])}{f ? ` (layer ${f.layer + 1} of ${f.n_layers})` : ""}</dd>
       <dt>Interaction force</dt><dd>{mag === null ? "–" : `${mag.toFixed(1)} N`}</dd>
       {f && Object.entries(f.fatigue).map(([g, v]) => <><dt>Fatigue {label(g)}</dt><dd>{num(v, 3)}</dd></>)}
+      {f?.camera && <>
+        <dt>Shoulder torque (camera)</dt><dd>{f.camera.shoulder_torque_nm === null ? "–" : `${num(f.camera.shoulder_torque_nm, 1)} N·m`}</dd>
+        <dt>Load</dt><dd>{f.camera.mvc_pct === null ? "–" : `${num(f.camera.mvc_pct, 0)} %MVC`}</dd>
+        <dt>Torque-level fatigue M_F</dt><dd>{f.camera.mf_pct === null ? "–" : `${num(f.camera.mf_pct, 1)} %MVC`}</dd>
+      </>}
     </dl>
   );
 }

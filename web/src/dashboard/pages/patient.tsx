@@ -5,6 +5,7 @@ import { label, num, when } from "../../lib/format";
 import type { Calibration, DeviceSummary, Patient, Session } from "../../lib/rest";
 import { Problem, useLoad } from "../components/common";
 import { Link } from "../router";
+import { CalibratePanel } from "./calibrate";
 import { loadDevices, NewSessionForm } from "./new-session";
 
 function Facts({ p }: { p: Patient }) {
@@ -22,6 +23,13 @@ function Facts({ p }: { p: Patient }) {
   );
 }
 
+/** A calibration's values in one line (the strength test's evidence series are left out). */
+function calibrationText(c: Calibration): string {
+  return Object.entries(c.values).filter(([k, v]) => !k.startsWith("evidence_") && v !== null)
+    .map(([k, v]) => `${label(k)} ${typeof v === "number" ? (Number.isInteger(v) ? String(v) : num(v, 4)) : Array.isArray(v) ? v.join(" ") : String(v)}`)
+    .join(", ");
+}
+
 function Calibrations({ items, error }: { items: Calibration[] | null; error: string | null }) {
   return (
     <section class="card" aria-labelledby="calib-h">
@@ -32,7 +40,7 @@ function Calibrations({ items, error }: { items: Calibration[] | null; error: st
         <table class="table"><thead><tr><th scope="col">When</th><th scope="col">Kind</th><th scope="col">Values</th></tr></thead>
           <tbody>{items.map((c) => (
             <tr key={c.id}><td>{when(c.created_at)}</td><td>{c.kind}</td>
-              <td>{Object.entries(c.values).map(([k, v]) => `${label(k)} ${typeof v === "number" ? num(v, 4) : v}`).join(", ")}</td></tr>
+              <td>{calibrationText(c)}</td></tr>
           ))}</tbody></table>
       )}
     </section>
@@ -63,18 +71,26 @@ export function PatientPage({ id }: { id: number }) {
   const sessions = useLoad(() => api.get<Session[]>(`/sessions?patient_id=${id}`), [id]);
   const devices = useLoad<DeviceSummary[]>(loadDevices, []);
   const showForm = useSignal(false);
+  const showCalibrate = useSignal(false);
   const p = patient.data;
   return (
     <main class="page">
       <p class="crumbs"><Link href="/patients">Patients</Link> ›</p>
       <div class="title-row">
         <h1>{p ? `${p.code}${p.display_name ? ` · ${p.display_name}` : ""}` : `Patient ${id}`}</h1>
-        <button type="button" class="primary" aria-expanded={showForm.value}
-                onClick={() => (showForm.value = !showForm.value)}>New session</button>
+        <div class="actions">
+          <button type="button" aria-expanded={showCalibrate.value}
+                  onClick={() => (showCalibrate.value = !showCalibrate.value)}>Calibrate for camera sessions</button>
+          <button type="button" class="primary" aria-expanded={showForm.value}
+                  onClick={() => (showForm.value = !showForm.value)}>New session</button>
+        </div>
       </div>
       <Problem error={patient.error} />
       {showForm.value && devices.data && <NewSessionForm patientId={id} devices={devices.data} />}
       {showForm.value && devices.error && <Problem error={devices.error} />}
+      {showCalibrate.value && p && (
+        <CalibratePanel patient={p} sessions={sessions.data} onStored={() => { calib.reload(); patient.reload(); }} />
+      )}
       <div class="cols">
         {p && <Facts p={p} />}
         <Calibrations items={calib.data} error={calib.error} />

@@ -7,6 +7,7 @@ import { useMemo } from "preact/hooks";
 import { download } from "../../lib/api";
 import { clock, fatigueCaption, label, num, SERIES, when } from "../../lib/format";
 import type { Patient, Session, SessionEvent } from "../../lib/rest";
+import { CameraLevels, hasTorqueLevel } from "../components/camera-levels";
 import { Problem, useLoad } from "../components/common";
 import { PathMap } from "../components/path-map";
 import { Plot, type SeriesDef } from "../components/plot";
@@ -83,6 +84,7 @@ function Plots({ s, d }: { s: Session; d: SessionData }) {
         <Plot title="Fatigue of each protected group over the whole session" series={fatigueSeries(groups)}
               data={fatigue} markers={mk} height={260} caption={fatigueCaption(groups)} yLabel="fatigue" y={{ min: 0, atLeast: topOf(s) }} />
       </section>
+      {hasTorqueLevel(d) && <CameraLevels d={d} groups={groups} markers={mk} />}
       <div class="cols">
         <section class="card" aria-labelledby="rs-h">
           <h2 id="rs-h" class="card-title">Score and exertion ratings</h2>

@@ -46,7 +46,7 @@ function Readout({ t, elapsedS }: { t: StrengthTest; elapsedS: number }) {
       <p class={`phase phase-${t.state}`} role="status" aria-live="polite">
         <strong>{PHASE_TEXT[t.state]}</strong>
       </p>
-      <dl class="facts readout" aria-label="Strength test live readout" data-state={t.state}
+      <dl class="facts readout" aria-label="Strength test live readout" data-test-id={t.id} data-state={t.state}
           data-hold-s={live.hold_s ?? 0}>
         <dt>Phase</dt><dd>{t.state}</dd>
         <dt>Shoulder torque</dt><dd>{live.torque_nm === undefined ? "–" : `${num(live.torque_nm, 1)} N·m`}</dd>
@@ -106,6 +106,27 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
   const startedAt = useRef(0);
   const elapsed = useSignal(0);
   const chosen = deviceId.value || cams.find((d) => d.online)?.id || cams[0]?.id || "";
+  const memo = `cg.strength-test.${patient.id}`;
+
+  // A test started from this tab and still running when the panel closed (or the page was reloaded):
+  // show it again (the server keeps running it) instead of losing sight of it.
+  useEffect(() => {
+    let id: string | null = null;
+    try { id = sessionStorage.getItem(memo); } catch { /* storage blocked: nothing to resume */ }
+    if (!id) return;
+    let live = true;
+    api.get<StrengthTest>(`/patients/${patient.id}/strength-tests/${id}`).then((t) => {
+      if (!live) return;
+      startedAt.current = performance.now() - Math.max(0, Date.now() / 1000 - t.created_at) * 1000;
+      test.value = t;
+    }).catch(() => { try { sessionStorage.removeItem(memo); } catch { /* ignore */ } });
+    return () => { live = false; };
+  }, [patient.id]);
+  const remember = (t: StrengthTest | null) => {
+    try {
+      if (t && !finished(t)) sessionStorage.setItem(memo, String(t.id)); else sessionStorage.removeItem(memo);
+    } catch { /* storage blocked: the test still runs, only a reload forgets it */ }
+  };
 
   // Poll while a test runs: one request at a time, stopped when the test ends or the page goes away.
   const running = test.value !== null && !finished(test.value);
@@ -120,12 +141,12 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
         if (!live) return;
         pollError.value = null;
         test.value = t;
-        if (finished(t)) { onStored(); return; }
+        if (finished(t)) { remember(t); onStored(); return; }
       } catch (e) {
         if (!live) return;
         pollError.value = e instanceof ApiError && e.status === 404
           ? "The server no longer knows this test (was it restarted?). Start a new test." : `Live readout: ${(e as Error).message}`;
-        if (e instanceof ApiError && e.status === 404) { test.value = null; return; }
+        if (e instanceof ApiError && e.status === 404) { test.value = null; remember(null); return; }
       }
       elapsed.value = (performance.now() - startedAt.current) / 1000;
       timer = setTimeout(() => void tick(), POLL_MS);
@@ -147,6 +168,7 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
       startedAt.current = performance.now();
       elapsed.value = 0;
       test.value = t;
+      remember(t);
       if (finished(t)) onStored();
     } catch (e) {
       errors.value = e instanceof ApiError ? e.fieldErrors() : { _: String(e) };
@@ -162,6 +184,7 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
     try {
       const answer = await api.post<StrengthTest>(`/patients/${patient.id}/strength-tests/${t.id}/stop`);
       test.value = answer;
+      remember(answer);
       if (finished(answer)) onStored();
     } catch (e) {
       pollError.value = `Stop: ${(e as Error).message}`;
@@ -171,7 +194,8 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
   };
 
   const err = (k: string) => errors.value[k];
-  const devFld = { error: err("device_id"), hint: cams.length ? undefined : "No camera device is connected." };
+  const devFld = { error: err("device_id"), hint: cams.length ? undefined
+    : "No camera device is connected: start one (cuffguard adapter camera), then Refresh devices." };
   const wFld = { error: err("held_weight_kg"), hint: `default for a ${patient.sex} patient: ${HOLD_WEIGHT_KG[patient.sex]} kg` };
   const t = test.value;
   return (
@@ -185,14 +209,11 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
       {!running && (
         <form class="form grid2" onSubmit={start} aria-label="Strength test">
           <Field id="st-device" label="Camera device" {...devFld}>
-            <div class="row-inline">
-              <select id="st-device" value={chosen} {...described("st-device", devFld)}
-                      onChange={(e) => (deviceId.value = e.currentTarget.value)}>
-                {cams.length === 0 && <option value="">— no camera device —</option>}
-                {cams.map((d) => <option key={d.id} value={d.id}>{d.id} ({d.online ? "online" : "offline"})</option>)}
-              </select>
-              <button type="button" onClick={onReloadDevices}>Refresh devices</button>
-            </div>
+            <select id="st-device" value={chosen} {...described("st-device", devFld)}
+                    onChange={(e) => (deviceId.value = e.currentTarget.value)}>
+              {cams.length === 0 && <option value="">— no camera device —</option>}
+              {cams.map((d) => <option key={d.id} value={d.id}>{d.id} ({d.online ? "online" : "offline"})</option>)}
+            </select>
           </Field>
           <Field id="st-weight" label="Held weight [kg]" {...wFld}>
             <input id="st-weight" type="number" min="0" max="10" step="0.01" required value={weight.value}
@@ -207,6 +228,7 @@ export function StrengthTestPanel({ patient, devices, devicesError, onReloadDevi
           <div class="span2 actions">
             <button type="submit" class="primary" disabled={busy.value || !chosen}>
               {t ? "Start a new strength test" : "Start strength test"}</button>
+            <button type="button" onClick={onReloadDevices}>Refresh devices</button>
           </div>
         </form>
       )}
