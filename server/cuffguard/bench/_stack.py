@@ -17,7 +17,7 @@ from typing import Any
 
 import httpx
 
-from cuffguard.commands._children import stop_all
+from cuffguard.commands._children import start_child, stop_all
 
 EMAIL, PASSWORD = "bench@clinic.test", "correct-horse-battery-staple"
 PATIENT = {"code": "BENCH-1", "display_name": "Bench patient", "side": "right", "sex": "male", "mass_kg": 75.0,
@@ -84,7 +84,7 @@ class Stack:
 
         create_user(self.db_path)
         bus = self.server_bus if self.server_bus is not None else ["--listen", self.zenoh_endpoint]
-        self.server = subprocess.Popen([*CLI, "server", "--port", str(self.port), *bus,
+        self.server = start_child([*CLI, "server", "--port", str(self.port), *bus,
                                         "--db", str(self.db_path), "--log-level", "warning", *extra],
                                        env={**os.environ, **(env or {})})
         wait_until(lambda: self.server.poll() is not None or
@@ -122,13 +122,13 @@ class Stack:
 
     def spawn(self, *argv: str, quiet: bool = True) -> subprocess.Popen:
         out = subprocess.DEVNULL if quiet else None
-        proc = subprocess.Popen([*CLI, *argv], stdout=out, stderr=out)
+        proc = start_child([*CLI, *argv], stdout=out, stderr=out)
         self.children.append(proc)
         return proc
 
     def start_fleet(self, ids: list[str], rate_hz: float) -> subprocess.Popen:
         """One process publishing shoulder angles for every id (cheaper than one adapter process each)."""
-        proc = subprocess.Popen([sys.executable, "-m", "cuffguard.bench._fleet", "--connect", self.zenoh_endpoint,
+        proc = start_child([sys.executable, "-m", "cuffguard.bench._fleet", "--connect", self.zenoh_endpoint,
                                  "--rate-hz", str(rate_hz), *ids])
         self.children.append(proc)
         wait_until(lambda: proc.poll() is not None or

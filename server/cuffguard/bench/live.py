@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from cuffguard.commands._children import stop_all
+from cuffguard.commands._children import start_child, stop_all
 
 NAME = "live"
 HELP = "adapter sample → browser WebSocket latency (p50/p99) with N concurrent device streams"
@@ -101,13 +101,13 @@ def run(args: argparse.Namespace) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         try:
             _bench_user(f"{tmp}/bench.db")
-            procs.append(subprocess.Popen([*base, "server", "--port", str(port), "--listen", endpoint,
+            procs.append(start_child([*base, "server", "--port", str(port), "--listen", endpoint,
                                            "--db", f"{tmp}/bench.db", "--log-level", "warning"]))
             _wait(lambda: _get_json(f"http://127.0.0.1:{port}/api/v1/health")["status"] == "ok", 30, "server")
             cookies = _login(port)
             ids = [f"bench-{i}" for i in range(args.streams)]
             for device_id in ids:
-                procs.append(subprocess.Popen([*base, "adapter", "synthetic", "--id", device_id, "--connect", endpoint,
+                procs.append(start_child([*base, "adapter", "synthetic", "--id", device_id, "--connect", endpoint,
                                                "--rate-hz", str(args.rate_hz)]))
             _wait(lambda: sum(d["online"] for d in _get_json(f"http://127.0.0.1:{port}/api/v1/devices", cookies))
                   == args.streams, 60, "devices online")

@@ -33,7 +33,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def _start_device(args: argparse.Namespace, endpoint: str) -> subprocess.Popen:
     cmd = [sys.executable, "-m", "cuffguard.cli", "adapter", args.device, "--id", args.device_id,
            "--connect", endpoint]
-    return subprocess.Popen(cmd)
+    from cuffguard.commands._children import start_child
+
+    return start_child(cmd)
 
 
 def run(args: argparse.Namespace) -> int:
