@@ -19,7 +19,14 @@ test: setup chromium
 	cd web && npm run typecheck
 	$(BIN)/python -m pytest
 
-setup: $(STAMP) web/dist/index.html
+setup: $(STAMP) web/dist/index.html var/cache/.grids
+
+# The balancer's static force grids (the server's 5° one, the tests' 15° one), built once into
+# var/cache so that no first session waits for them; rebuilt when the solver's code changes.
+var/cache/.grids: $(STAMP) $(shell find server/cuffguard/muscles server/cuffguard/session/grid_cache.py -name '*.py')
+	$(BIN)/cuffguard muscles build-grid --resolution-deg 5
+	$(BIN)/cuffguard muscles build-grid --resolution-deg 15
+	touch $@
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)

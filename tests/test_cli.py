@@ -35,3 +35,15 @@ def test_bad_input_is_one_clear_line(capsys) -> None:
 def test_no_command_prints_help(capsys) -> None:
     assert main([]) == 2
     assert "COMMAND" in capsys.readouterr().out
+
+
+def test_build_grid_fills_the_cache_once_and_refuses_a_bad_step(tmp_path, monkeypatch, capsys) -> None:
+    monkeypatch.setenv("CUFFGUARD_CACHE_DIR", str(tmp_path))
+    assert main(["muscles", "build-grid", "--resolution-deg", "30"]) == 0
+    files = list(tmp_path.glob("force-grid-*.npz"))
+    assert len(files) == 1 and "ready in" in capsys.readouterr().out
+    stamp = files[0].stat().st_mtime_ns
+    assert main(["muscles", "build-grid", "--resolution-deg", "30"]) == 0  # found, not rebuilt
+    assert files[0].stat().st_mtime_ns == stamp
+    assert main(["muscles", "build-grid", "--resolution-deg", "0"]) == 2
+    assert "resolution" in capsys.readouterr().err

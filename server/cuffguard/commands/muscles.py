@@ -9,6 +9,7 @@ import argparse
 import json
 import math
 import pathlib
+import sys
 
 ORDER = 40
 
@@ -36,6 +37,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--step", type=float, default=5.0, help="grid step in degrees (default 5)")
     b.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     b.set_defaults(func=_build)
+
+    g = cmds.add_parser("build-grid", help="build (or find) the balancer's static force grid in the cache, so the "
+                        "first session does not wait for it")
+    g.add_argument("--resolution-deg", type=float, default=None,
+                   help="grid step [deg] (default: $CUFFGUARD_GRID_RESOLUTION_DEG or 5, as the server)")
+    g.set_defaults(func=_build_grid)
 
     c = cmds.add_parser("compare-peer", help="our RMR solver against the lab's peer solver at random static poses "
                         "(needs opensim and ../shared/reference)")
@@ -71,6 +78,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def _pose(args: argparse.Namespace) -> list[float]:
     return [math.radians(args.pe), math.radians(args.se), math.radians(args.ar)]
+
+
+def _build_grid(args: argparse.Namespace) -> int:
+    import os
+
+    import numpy as np
+
+    from cuffguard.control.fatigue_grid import GridAxes
+    from cuffguard.session.grid_cache import cache_dir, load_or_build_grid
+
+    step = (args.resolution_deg if args.resolution_deg is not None
+            else float(os.environ.get("CUFFGUARD_GRID_RESOLUTION_DEG", "5")))
+    if not 0.5 <= step <= 45.0:
+        raise ValueError(f"--resolution-deg must lie in [0.5, 45], got {step}")
+    _, key = load_or_build_grid(GridAxes.thesis(np.deg2rad(step)), progress=sys.stderr.isatty())
+    print(f"static force grid {key[:16]} ({step:g}°) ready in {cache_dir()}")
+    return 0
 
 
 def _build(args: argparse.Namespace) -> int:

@@ -43,11 +43,12 @@ def run(args: argparse.Namespace) -> int:
 
     from cuffguard.api.app import create_app
     from cuffguard.commands._children import stop_all
-    from cuffguard.commands.server import settings_from_args
+    from cuffguard.commands.server import settings_from_args, tune_interpreter
 
     if args.demo is None and "CUFFGUARD_DEMO" not in os.environ:
         args.demo = True  # `run` is the try-it-out command: demo mode unless --no-demo / CUFFGUARD_DEMO=0
     settings = settings_from_args(args)
+    tune_interpreter()
     demo_lines = demo_login_lines(settings.db_path) if settings.demo else []
     endpoint = (settings.bus.listen or settings.bus.connect)[0]
     server = uvicorn.Server(uvicorn.Config(create_app(settings), host=settings.host, port=settings.port,

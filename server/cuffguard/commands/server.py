@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 from pathlib import Path
 
 ORDER = 10
@@ -50,11 +51,25 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     parser.set_defaults(func=run)
 
 
+#: The interpreter's thread switch interval in the server [s] (Python's default is 5 ms).
+SWITCH_INTERVAL_S = 0.001
+
+
+def tune_interpreter() -> None:
+    """A shorter GIL switch interval for the server process. Zenoh calls the device-sample callback
+    on its receive thread, and that thread waits for the interpreter lock once per sample; with a
+    session thread busy solving, each wait lasted up to the default 5 ms, so at 200 samples per second
+    the receive thread fell behind in bursts (arrival gaps of 250–450 ms measured on loopback while
+    the sender kept its 5 ms period) and sessions paused for a "lost" device. At 1 ms the waits fit."""
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+
+
 def run(args: argparse.Namespace) -> int:
     import uvicorn
 
     from cuffguard.api.app import create_app
 
     settings = settings_from_args(args)
+    tune_interpreter()
     uvicorn.run(create_app(settings), host=settings.host, port=settings.port, log_level=args.log_level)
     return 0

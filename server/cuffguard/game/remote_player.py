@@ -7,7 +7,8 @@ and camera sessions ``intent`` poses [rad] (the dot's aim and the chosen layer's
 A patient moving a robot or tracked by a camera does not land exactly where they aim; they see where
 the dot went and push further. So the device intent carries a correction that integrates the seen
 error (aim − dot, and the layer's axial rotation vs the wanted one) at ``CORRECTION_GAIN`` per second,
-clipped to ``MAX_CORRECTION_RAD`` (an integral action: it stays while on target).
+clipped to ``MAX_CORRECTION_RAD`` (an integral action: it stays while on target) and never aiming past
+the board's edges.
 Exertion ratings (0–10) when prompted: a made-up rising rating with noise (a behavioural stand-in,
 not a fatigue model; the patient sees no fatigue values).
 """
@@ -136,9 +137,14 @@ class RemotePlayer:
         step = float(ar[1] - ar[0]) if ar.size > 1 else 1.0
         error = aim - seen
         error[2] = 0.0 if abs(error[2]) < 0.5 * step else error[2]  # the layer shows ar to within a layer
-        self._correction = np.clip(self._correction + CORRECTION_GAIN * dt * error, -MAX_CORRECTION_RAD,
-                                   MAX_CORRECTION_RAD)
-        return aim + self._correction
+        lo = np.array([self.board.axes.plane_elv[0], self.board.axes.shoulder_elv[0], ar[0]])
+        hi = np.array([self.board.axes.plane_elv[-1], self.board.axes.shoulder_elv[-1], ar[-1]])
+        trial = np.clip(self._correction + CORRECTION_GAIN * dt * error, -MAX_CORRECTION_RAD, MAX_CORRECTION_RAD)
+        # Anti-windup: a patient does not push past the edge of the board (the range of motion the
+        # clinician allows), so the correction grows only while the intent stays inside it.
+        inside = (aim + trial >= lo) & (aim + trial <= hi)
+        self._correction = np.where(inside, trial, self._correction)
+        return np.clip(aim + self._correction, lo, hi)
 
     def summary(self) -> dict:
         end = self.end or {}

@@ -1,5 +1,5 @@
 // "Newest state wins": frames overwrite each other, readers take the newest when they draw (one
-// requestAnimationFrame per screen refresh), so a slow tab never queues frames up. Frames that
+// animation frame, at most 30 a second), so a slow tab never queues frames up. Frames that
 // carry a sequence number older than the newest one are dropped.
 export class Latest<T> {
   private value: T | null = null;
@@ -32,13 +32,20 @@ export class Latest<T> {
   resetSeq(): void { this.lastSeq = -Infinity; }
 }
 
-/** Run `draw` once per animation frame while `active()`; returns a stop function. */
-export function animate(draw: (now: number) => void): () => void {
+/** Run `draw` on animation frames, at most `maxFps` times a second (the server sends 30 frames a
+ *  second, so drawing faster shows nothing new; a browser without a GPU draws canvases in software,
+ *  and a 60 Hz redraw can take a core from the robot's computer). Returns a stop function. */
+export function animate(draw: (now: number) => void, maxFps = 30): () => void {
   let id = 0;
   let running = true;
+  let last = -Infinity;
+  const period = 1000 / maxFps - 1;  // a little slack: a 60 Hz screen then draws every other refresh
   const tick = (now: number) => {
     if (!running) return;
-    draw(now);
+    if (now - last >= period) {
+      last = now;
+      draw(now);
+    }
     id = requestAnimationFrame(tick);
   };
   id = requestAnimationFrame(tick);
