@@ -7,8 +7,8 @@ and camera sessions ``intent`` poses [rad] (the dot's aim and the chosen layer's
 A patient moving a robot or tracked by a camera does not land exactly where they aim; they see where
 the dot went and push further. So the device intent carries a correction that integrates the seen
 error (aim − dot, and the layer's axial rotation vs the wanted one) at ``CORRECTION_GAIN`` per second,
-clipped to ``MAX_CORRECTION_RAD`` (an integral action: it stays while on target) and never aiming past
-the board's edges.
+clipped to ``MAX_CORRECTION_RAD``, leaking away over ``CORRECTION_LEAK_S`` (so a pose the device cannot
+reach is not pushed for ever harder) and never aiming past the board's edges.
 Exertion ratings (0–10) when prompted: a made-up rising rating with noise (a behavioural stand-in,
 not a fatigue model; the patient sees no fatigue values).
 """
@@ -26,7 +26,10 @@ from cuffguard.game.players import ControllerPlayer, PlayerConfig
 SEND_PERIOD_S = 1.0 / 20.0
 #: How fast the simulated patient corrects a seen aiming error on a device [1/s], and by how much at most [rad].
 CORRECTION_GAIN = 1.5
-MAX_CORRECTION_RAD = np.radians(35.0)
+MAX_CORRECTION_RAD = np.radians(15.0)
+#: The correction leaks away with this time constant [s]: a patient who pushes and does not get there
+#: (a pose the robot cannot reach) eases off instead of pushing ever harder.
+CORRECTION_LEAK_S = 2.0
 
 
 class RemotePlayer:
@@ -139,11 +142,12 @@ class RemotePlayer:
         error[2] = 0.0 if abs(error[2]) < 0.5 * step else error[2]  # the layer shows ar to within a layer
         lo = np.array([self.board.axes.plane_elv[0], self.board.axes.shoulder_elv[0], ar[0]])
         hi = np.array([self.board.axes.plane_elv[-1], self.board.axes.shoulder_elv[-1], ar[-1]])
-        trial = np.clip(self._correction + CORRECTION_GAIN * dt * error, -MAX_CORRECTION_RAD, MAX_CORRECTION_RAD)
+        leaked = self._correction * (1.0 - min(dt / CORRECTION_LEAK_S, 1.0))
+        trial = np.clip(leaked + CORRECTION_GAIN * dt * error, -MAX_CORRECTION_RAD, MAX_CORRECTION_RAD)
         # Anti-windup: a patient does not push past the edge of the board (the range of motion the
         # clinician allows), so the correction grows only while the intent stays inside it.
         inside = (aim + trial >= lo) & (aim + trial <= hi)
-        self._correction = np.where(inside, trial, self._correction)
+        self._correction = np.where(inside, trial, leaked)
         return np.clip(aim + self._correction, lo, hi)
 
     def summary(self) -> dict:
