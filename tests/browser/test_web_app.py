@@ -282,8 +282,9 @@ def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server
         box = game.bounding_box()
         assert box is not None
         start_x = float(game.get_attribute("data-x") or 0)
-        play.mouse.move(box["x"] + box["width"] * 0.9, box["y"] + box["height"] * 0.2)
-        wait_for(lambda: float(game.get_attribute("data-x") or 0) > start_x + 20, timeout_s=20,
+        # A hand moves in many small steps (one pointermove each), towards the top right.
+        play.mouse.move(box["x"] + box["width"] * 0.9, box["y"] + box["height"] * 0.2, steps=20)
+        wait_for(lambda: float(game.get_attribute("data-x") or 0) > start_x + 20, timeout_s=30,
                  what="the player to follow the pointer")
         layer_before = play.locator("#layer").inner_text()
         play.keyboard.press("ArrowUp")

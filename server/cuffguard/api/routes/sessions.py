@@ -235,13 +235,23 @@ def session_events(session_id: int, request: Request, user: CurrentUserDep, db: 
     return SampleRepository(db).events(rec.id)
 
 
+def new_join_token() -> str:
+    """A random URL-safe token of 256 bits that does not start with "-": join tokens go on command
+    lines (``cuffguard patient-bot --token …``), where a leading dash reads as an option — one token
+    in 64 did, and the bot refused it. (Dropping those costs under 0.03 bits.)"""
+    while True:
+        token = secrets.token_urlsafe(32)
+        if not token.startswith("-"):
+            return token
+
+
 @router.post("/sessions/{session_id}/join")
 def join_link(session_id: int, request: Request, user: CurrentUserDep, db: DbDep) -> dict:
     """A patient link: a random 256-bit token, stored hashed, valid until the session ends (≤ 12 h)."""
     rec, _ = open_session(db, user, session_id, "session.join_link", client_address(request))
     if rec.state not in ("created", "running", "paused"):
         raise HTTPException(status.HTTP_409_CONFLICT, f"session is {rec.state}")
-    token = secrets.token_urlsafe(32)
+    token = new_join_token()
     ttl = request.app.state.settings.join_token_ttl_s
     SessionRepository(db).add_join_token(rec.id, _hash(token), time.time() + ttl, user.id)
     return {"token": token, "url": f"/play/{token}"}
