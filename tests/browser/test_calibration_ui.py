@@ -84,6 +84,15 @@ def _full_test(page, attempts: int = 3) -> str:
     raise AssertionError(f"every strength test was refused: {reasons}")
 
 
+def _signed_in_page(ctx, log: ConsoleLog, web_server: WebServer, path: str):
+    """A watched page on ``path``, which first sends the browser to the sign-in page."""
+    page = log.watch(ctx.new_page())
+    page.goto(f"{web_server.base_url}{path}")
+    page.wait_for_url(re.compile(r"/login\?next="))
+    sign_in(page, web_server)
+    return page
+
+
 @pytest.mark.timeout(180)
 def test_clinician_calibrates_a_patient_through_the_page(chromium, web_server: WebServer, camera: str) -> None:
     api = web_server.api
@@ -93,10 +102,7 @@ def test_clinician_calibrates_a_patient_through_the_page(chromium, web_server: W
     log = ConsoleLog()
     ctx = chromium.new_context(viewport=DESKTOP)
     try:
-        page = log.watch(ctx.new_page())
-        page.goto(f"{web_server.base_url}/patients/{pid}")
-        page.wait_for_url(re.compile(r"/login\?next="))
-        sign_in(page, web_server)
+        page = _signed_in_page(ctx, log, web_server, f"/patients/{pid}")
         page.wait_for_url(re.compile(rf"/patients/{pid}$"))
         page.get_by_role("heading", name=re.compile(PATIENT["code"])).wait_for()
         page.get_by_role("button", name="Calibrate for camera sessions").click()
@@ -209,10 +215,7 @@ def test_camera_session_review_plots_both_levels_and_fits_f_and_r(chromium, web_
     log = ConsoleLog()
     ctx = chromium.new_context(viewport=DESKTOP)
     try:
-        page = log.watch(ctx.new_page())
-        page.goto(f"{web_server.base_url}/sessions/{sid}")
-        page.wait_for_url(re.compile(r"/login\?next="))
-        sign_in(page, web_server)
+        page = _signed_in_page(ctx, log, web_server, f"/sessions/{sid}")
         page.get_by_role("heading", name=re.compile(r"review")).wait_for(timeout=30_000)
 
         # Review: the torque-level M_F against the muscle-level fatigue, with a caption naming each line.

@@ -311,9 +311,9 @@ class SessionRunner:
         if self._sub is None:
             return
         items = self._sub.drain()
-        newest = len(items) - MIN_SOLVED
+        newest, stale = len(items) - MIN_SOLVED, time.monotonic() - MAX_LAG_S  # one clock read per batch
         for k, item in enumerate(items):
-            self._on_sample(item, solve=k >= newest or time.monotonic() - item.arrival <= MAX_LAG_S)
+            self._on_sample(item, solve=k >= newest or item.arrival >= stale)
         ok = self._device_ok()
         now = time.monotonic()
         if ok and not self._device_online:

@@ -6,7 +6,8 @@ import type uPlot from "uplot";
 import { api } from "../lib/api";
 import type { BoardData, Pieces } from "../lib/board";
 import type { BoardMsg, EventMsg, LiveMessage, SessionFrame } from "../lib/messages";
-import type { SamplesPage, SessionEvent } from "../lib/rest";
+import type { SessionEvent } from "../lib/rest";
+import { samplePages } from "../lib/samples";
 import { Latest } from "../lib/store";
 import { LiveSocket, type SocketStatus } from "../lib/ws";
 
@@ -84,17 +85,13 @@ export class LiveModel {
       const first = this.t[0] ?? Infinity;
       const t: number[] = [];
       const s: number[][] = this.groups.map(() => []);
-      let offset: number | null = 0;
-      for (let guard = 0; offset !== null && guard < 100; guard++) {
-        const page: SamplesPage = await api.get<SamplesPage>(
-          `/sessions/${this.sessionId}/samples?format=json&offset=${offset}&limit=10000`);
+      pages: for await (const page of samplePages(this.sessionId, 100)) {
         const ti = page.columns.indexOf("t_s");
         const gi = this.groups.map((g) => page.columns.indexOf(`fatigue_${g}`));
         if (ti < 0) return;
-        offset = page.rows.length ? page.next_offset : null;
         for (const row of page.rows) {
           const tv = Number(row[ti]);
-          if (!(tv < first)) { offset = null; break; }
+          if (!(tv < first)) break pages;
           t.push(tv);
           gi.forEach((c, i) => s[i]!.push(c >= 0 ? Number(row[c]) : NaN));
         }
@@ -133,8 +130,11 @@ export function eventText(e: SessionEvent | EventMsg): string {
   if (d === null || d === undefined || d === "") return e.kind.replaceAll("_", " ");
   if (typeof d === "object") {
     if (Object.keys(d).length === 0) return e.kind.replaceAll("_", " ");
-    const parts = Object.entries(d as Record<string, unknown>).slice(0, 3)
+    // Nested details (e.g. a camera session's start settings) are left out: "[object Object]" says nothing.
+    const parts = Object.entries(d as Record<string, unknown>)
+      .filter(([, v]) => v === null || typeof v !== "object").slice(0, 3)
       .map(([k, v]) => `${k.replaceAll("_", " ")} ${typeof v === "number" ? +v.toFixed(3) : String(v)}`);
+    if (!parts.length) return e.kind.replaceAll("_", " ");
     return `${e.kind.replaceAll("_", " ")}: ${parts.join(", ")}`;
   }
   return `${e.kind.replaceAll("_", " ")}: ${String(d)}`;

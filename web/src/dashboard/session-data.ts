@@ -1,7 +1,8 @@
 // A stored session's samples (all pages of /samples JSON) and events, turned into plot columns.
 import type uPlot from "uplot";
 import { api } from "../lib/api";
-import type { SamplesPage, SessionEvent } from "../lib/rest";
+import type { SessionEvent } from "../lib/rest";
+import { samplePages } from "../lib/samples";
 import type { Marker } from "./components/plot";
 import { eventText } from "./live-model";
 
@@ -16,12 +17,9 @@ export interface SessionData {
 export async function loadSessionData(id: number): Promise<SessionData> {
   const rows: SessionData["rows"] = [];
   let columns: string[] = [];
-  let offset: number | null = 0;
-  for (let guard = 0; offset !== null && guard < 200; guard++) {
-    const page: SamplesPage = await api.get<SamplesPage>(`/sessions/${id}/samples?format=json&offset=${offset}&limit=10000`);
+  for await (const page of samplePages(id)) {
     columns = page.columns;
     rows.push(...page.rows);
-    offset = page.rows.length ? page.next_offset : null;
   }
   const events = await api.get<SessionEvent[]>(`/sessions/${id}/events`);
   const cache = new Map<string, number[]>();
