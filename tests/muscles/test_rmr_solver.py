@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from cuffguard.muscles.force_length import active_gain, passive_force
 from cuffguard.muscles.rmr import static_forces
 
 POSE = st.tuples(st.floats(-1.3, 1.3), st.floats(0.05, 2.45), st.floats(-1.3, 1.5))
@@ -159,3 +160,30 @@ def test_circular_cone_mode_is_exact_and_between_the_pyramids(solver_factory) ->
             assert cost_c <= cost_i * (1 + 1e-4) + 1e-6
     rows = static_forces(circ, np.radians([[0, 30, 0], [40, 90, 20]]))
     assert np.all(np.isfinite(rows))
+
+
+@given(q=POSE)
+@settings(max_examples=25, deadline=None)
+def test_active_force_is_the_total_less_passive_tension(solver, q) -> None:
+    """What drives fatigue (active g·a) and what the joint sees (g·a + passive) are reported apart."""
+    solver.reset()
+    r = solver.solve(q)
+    if not r.ok:
+        assert np.all(np.isnan(r.active_forces_n))
+        return
+    geo = solver.geometry.evaluate(solver.geometry.clamp(q)[0])
+    fmax, lts, lopt, pen = solver._params
+    passive = passive_force(geo.lengths_m, fmax, lts, lopt, pen, solver.curves)
+    gain = active_gain(geo.lengths_m, fmax, lts, lopt, pen, solver.curves)
+    assert np.allclose(r.active_forces_n, gain * r.activations, atol=1e-9)
+    assert np.allclose(r.forces_n - r.active_forces_n, passive, atol=1e-9)
+    assert np.all(r.active_forces_n >= -1e-9) and np.all(r.active_forces_n <= r.forces_n + 1e-9)
+
+
+def test_a_stretched_but_idle_muscle_has_no_active_force(solver) -> None:
+    # Arm raised high: some muscles are stretched into passive tension while the solver leaves them off.
+    poses = np.radians([[-40, 140, 60], [30, 130, -60], [60, 120, 80]])
+    total, active = static_forces(solver, poses), static_forces(solver, poses, active_only=True)
+    idle_but_taut = (active < 1.0) & (total > 20.0)
+    assert idle_but_taut.any(), "expected passive tension in an inactive muscle at these poses"
+    assert np.all(active <= total + 1e-6)

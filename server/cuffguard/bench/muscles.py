@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> dict:
         c0, t0 = time.thread_time_ns(), time.perf_counter()
         r = solver.solve(q[k], qd[k], qdd[k], wrench[k], dt_s=dt)
         if r.ok:
-            v = step(v, r.forces_n, dt, params)
+            v = step(v, r.active_forces_n, dt, params)
         t1, c1 = time.perf_counter(), time.thread_time_ns()
         if k >= warm:
             times.append(t1 - t0)

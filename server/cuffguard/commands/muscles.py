@@ -190,6 +190,7 @@ def _solve(args: argparse.Namespace) -> int:
         "torques_nm": dict(zip(("plane_elv", "shoulder_elv", "axial_rot"), map(num, r.torques_nm), strict=True)),
         "activations": {n: num(a) for n, a in zip(solver.names, r.activations, strict=True)},
         "forces_n": {n: num(f) for n, f in zip(solver.names, r.forces_n, strict=True)},
+        "active_forces_n": {n: num(f) for n, f in zip(solver.names, r.active_forces_n, strict=True)},
         "reserves_nm": dict(zip(("plane_elv", "shoulder_elv", "axial_rot"), map(num, r.reserves_nm), strict=True)),
         "reaction_force_n": [num(x) for x in r.reaction_force_n],
         "reaction_angle_deg": num(math.degrees(angle)),

@@ -96,10 +96,10 @@ def _true_forces():
     def forces(q, qd):
         stats["solves"] += 1
         r = solver.solve(q, qd=qd, dt_s=params.sample_time_s)
-        if not r.ok or not np.all(np.isfinite(r.forces_n)):
+        if not r.ok or not np.all(np.isfinite(r.active_forces_n)):
             stats["failed"] += 1  # a failed frame falls back to the static grid at that pose
             return forces_at(grid, q)
-        return r.forces_n[cols]
+        return r.active_forces_n[cols]  # active force drives fatigue, as in live sessions
 
     return forces, stats
 

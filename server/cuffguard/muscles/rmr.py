@@ -134,7 +134,12 @@ class RMROptions:
 
 @dataclass(frozen=True)
 class RMRResult:
-    """One frame. ``cone_margin_rad`` > 0: F_GH inside the glenoid cone by that angle."""
+    """One frame. ``cone_margin_rad`` > 0: F_GH inside the glenoid cone by that angle.
+
+    ``forces_n`` is each muscle's total fibre force along its tendon (active g·a plus passive p [N]),
+    the force the equilibrium and the joint reaction see; ``active_forces_n`` (g·a [N]) is the
+    contractile part alone, the one that recruits motor units and so drives fatigue.
+    """
 
     activations: Array
     forces_n: Array
@@ -146,6 +151,7 @@ class RMRResult:
     torques_nm: Array
     clamped: bool
     iterations: int
+    active_forces_n: Array
 
 
 class RMRSolver:
@@ -316,17 +322,18 @@ class RMRSolver:
             self._since_ok_s += dt_s or 0.0
             nan_n, nan3 = np.full(n, np.nan), np.full(3, np.nan)
             return RMRResult(nan_n, nan_n.copy(), nan3, nan3.copy(), float("nan"), status, False, tau,
-                             clamped, iterations)
+                             clamped, iterations, nan_n.copy())
         assert x is not None  # ok implies a solution
         a = np.minimum(np.maximum(x, lo), hi)
-        forces = gain * a + fp
+        active = gain * a
+        forces = active + fp
         reaction = geo.directions.T @ forces - f0
         # The reserves close the torque balance exactly: they absorb osqp's primal residual (within
         # its tolerance) on top of the reserve torque it chose, so Σ R·F + r = τ holds to rounding.
         reserves = tau - geo.moment_arms_m.T @ forces
         self._a_prev, self._since_ok_s = a, 0.0
         return RMRResult(a, forces, reserves, reaction, self.cone.margin_rad(reaction), status, True,
-                         tau, clamped, iterations)
+                         tau, clamped, iterations, active)
 
 
 # static_forces lives in its own module (one concept per file); re-exported here as the contract names it.

@@ -19,9 +19,11 @@ if TYPE_CHECKING:
 Array = NDArray[np.float64]
 
 
-def static_forces(solver: RMRSolver, poses: ArrayLike, accurate: bool = False) -> Array:
+def static_forces(solver: RMRSolver, poses: ArrayLike, accurate: bool = False, active_only: bool = False) -> Array:
     """Muscle forces [N] (N, n) at static poses (N, 3) [rad]: zero velocity, no external wrench, no
-    activation-dynamics bounds; rows of frames that failed to solve are NaN.
+    activation-dynamics bounds; rows of frames that failed to solve are NaN. ``active_only``: the
+    contractile force g·a alone (what drives fatigue, see :class:`~cuffguard.muscles.rmr.RMRResult`),
+    else the total g·a + p.
 
     Same problem as :meth:`RMRSolver.solve` per pose, with geometry, force gains and gravity loads
     computed for all poses at once and the poses visited in a serpentine order, so that each warm
@@ -55,7 +57,7 @@ def static_forces(solver: RMRSolver, poses: ArrayLike, accurate: bool = False) -
                 solver._solver.update(Ax=solver._data, l=solver._l, u=solver._u)
                 a = solver._solve_raw()
                 if a is not None:
-                    out[i] = gains[i] * np.minimum(np.maximum(a, lo), hi) + fps[i]
+                    out[i] = gains[i] * np.minimum(np.maximum(a, lo), hi) + (0.0 if active_only else fps[i])
             order = order[np.isnan(out[order, 0])]
     finally:
         solver.set_objective_scale(realtime)

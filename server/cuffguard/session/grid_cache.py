@@ -1,6 +1,7 @@
 """On-disk cache of the static force grid (edge: file I/O, progress bar).
 
-The grid (thesis App. A: static pose, zero velocity, no external force) costs one RMR solve per pose,
+The grid (thesis App. A: static pose, zero velocity, no external force; the active fibre forces that
+drive the fatigue model) costs one RMR solve per pose,
 about a minute for the default 5° grid, so it is built once and stored as ``.npz`` under
 ``$CUFFGUARD_CACHE_DIR`` or ``var/cache/`` in the working directory. The file name is a SHA-256 of
 everything the forces depend on: the geometry table's content hash, the grid axes, the solver options,
@@ -20,7 +21,9 @@ import numpy as np
 
 from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid, build_static_grid
 
-FORMAT = "cuffguard-static-force-grid/1"
+#: /2: the grid holds the active (contractile) fibre forces, the fatigue model's input; /1 held the
+#: total force incl. passive tension, which "fatigued" stretched but inactive muscles.
+FORMAT = "cuffguard-static-force-grid/2"
 
 
 def cache_dir() -> pathlib.Path:
@@ -92,8 +95,8 @@ def load_or_build_grid(axes: GridAxes | None = None, table_path: str | os.PathLi
 
         bar = tqdm(total=axes.size, desc="static force grid", unit="pose", file=sys.stderr)
     try:
-        grid = build_static_grid(axes, lambda poses: static_forces(solver, poses), solver.geometry.names, groups,
-                                 progress=bar.update if bar is not None else None)
+        grid = build_static_grid(axes, lambda poses: static_forces(solver, poses, active_only=True),
+                                 solver.geometry.names, groups, progress=bar.update if bar is not None else None)
     finally:
         if bar is not None:
             bar.close()

@@ -25,7 +25,12 @@ log = logging.getLogger(__name__)
 
 
 class SolverMuscles:
-    """The RMR solver as a pipeline :data:`~cuffguard.game.pipeline.MuscleModel` (grid bundle order)."""
+    """The RMR solver as a pipeline :data:`~cuffguard.game.pipeline.MuscleModel` (grid bundle order).
+
+    The fatigue model gets each bundle's active fibre force: passive tension of a stretched muscle
+    recruits no motor units (at high elevation it would otherwise "fatigue" an inactive infraspinatus
+    at ~0.01/s). The equilibrium and the joint reaction inside the solver still count it.
+    """
 
     def __init__(self, solver, bundle_names: tuple[str, ...]) -> None:
         self.solver = solver
@@ -33,7 +38,7 @@ class SolverMuscles:
 
     def __call__(self, q, qd, wrench, dt_s: float) -> MuscleSample:
         r = self.solver.solve(q, qd=qd, wrench_brace=wrench, dt_s=dt_s if dt_s > 0 else None)
-        forces = r.forces_n[self.cols]
+        forces = r.active_forces_n[self.cols]
         if not r.ok or not np.all(np.isfinite(forces)):
             return MuscleSample(np.full(len(self.cols), np.nan), None, False)
         return MuscleSample(forces, r.activations[self.cols], True)
