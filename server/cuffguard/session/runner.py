@@ -4,11 +4,11 @@ The thread (never the asyncio loop, never a Zenoh callback) wakes on each device
 :class:`~cuffguard.session.device_hub.Subscription`) or on its own timer and, in order: applies
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
 (:meth:`Pipeline.observe`, at the device's rate; samples that waited past ``MAX_LAG_S``, which only a
-starved thread lets happen, are held with the last forces instead), checks the device (liveliness gone or no sample for
-``LOST_S`` → paused; "back" after ``BACK_S`` of regular samples), sends the robot a heartbeat every
-``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when due, ≥ 10 Hz) and one
-game frame, then publishes the newest frame. Samples and events are written in one transaction
-every ``FLUSH_S``.
+starved thread lets happen, are held with the last forces instead), checks the device (lost →
+paused, back, a short stutter resumed by itself: :mod:`cuffguard.session.device_watch`), sends the
+robot a heartbeat every ``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when
+due, ≥ 10 Hz) and one game frame, then publishes the newest frame. Samples and events are written in
+one transaction every ``FLUSH_S``.
 
 Robot safety: pausing (by the clinician or because the device was lost), stopping or ending sends
 the robot ``compliant_hold`` at once and stops the heartbeats, which flow only while the session runs,
@@ -34,6 +34,7 @@ from cuffguard.game.pipeline import Pipeline
 from cuffguard.session.camera_stage import CameraStage
 from cuffguard.session.device_hub import DeviceHub, Received, Subscription
 from cuffguard.session.device_setup import angles_of, arm_wrench_of
+from cuffguard.session.device_watch import LOST_GRACE_S, DeviceWatch
 from cuffguard.session.frames import FrameContext, board_message, sample_columns, sample_values, session_frame
 from cuffguard.store.samples import SampleRepository
 from cuffguard.store.sessions import SessionRepository
@@ -42,8 +43,6 @@ log = logging.getLogger(__name__)
 
 TICK_S = 1.0 / 30.0
 HEARTBEAT_S = 0.04
-LOST_S = 0.25
-BACK_S = 1.0
 FLUSH_S = 0.5
 MAX_DT_S = 0.1
 #: A sample that waited longer than this [s] (a starved thread's backlog) is held, not solved, unless it
@@ -94,8 +93,7 @@ class SessionRunner:
         self._joints: np.ndarray | None = None
         self._last_sample: Received | None = None
         self._prev: tuple[np.ndarray, int] | None = None
-        self._device_online = True  # the manager starts device sessions only with the device online
-        self._ok_since: float | None = None
+        self._watch = DeviceWatch()
         self._pointer = pipeline.q[:2].copy()
         self._layer = pipeline.layer
         self._next_rating_t = rating_period_s
@@ -254,6 +252,8 @@ class SessionRunner:
             done.set()
 
     def _command(self, action: str) -> str | None:
+        if action in ("pause", "resume", "stop"):
+            self._watch.clinician_acted()
         if action == "pause":
             if self.state != "running":
                 return f"session is {self.state}"
@@ -263,11 +263,7 @@ class SessionRunner:
                 return f"session is {self.state}"
             if not self._device_ok():
                 return "the device is offline"
-            self._prev = None
-            self._set_state("running", "resume", {})
-            if self.mode == "robot":
-                self._robot("heartbeat")
-                self._robot("resume")
+            self._resume({})
         elif action == "stop":
             self._end("stopped", "stopped by clinician")
         elif action == "shutdown":
@@ -275,6 +271,13 @@ class SessionRunner:
         else:
             return f"unknown action {action!r}"
         return None
+
+    def _resume(self, detail: dict) -> None:
+        self._prev = None
+        self._set_state("running", "resume", detail)
+        if self.mode == "robot":
+            self._robot("heartbeat")
+            self._robot("resume")
 
     def _apply_inputs(self) -> None:
         while self._inputs:
@@ -300,36 +303,40 @@ class SessionRunner:
                 self.count_bad_input()
 
     # device ----------------------------------------------------------------------------------------
-    def _device_ok(self) -> bool:
-        if self.mode == "laptop":
-            return True
+    def _device_seen(self) -> tuple[bool, float | None]:
+        """(liveliness present, seconds since the newest sample) of this session's device."""
         assert self.hub is not None and self.device_id is not None
         st = self.hub.latest(self.device_id)
-        return bool(st is not None and st.alive and st.age_s is not None and st.age_s <= LOST_S)
+        return (False, None) if st is None else (st.alive, st.age_s)
+
+    def _device_ok(self) -> bool:
+        return self.mode == "laptop" or DeviceWatch.fresh(*self._device_seen())
 
     def _drain_device(self) -> None:
         if self._sub is None:
             return
+        self._take_samples()
+        seen = self._device_seen()
+        if self._watch.needs_grace(*seen) and self._sub.wait(LOST_GRACE_S):
+            self._take_samples()
+            seen = self._device_seen()
+        change = self._watch.update(*seen, time.monotonic())
+        if change is None:
+            return
+        alive, age = seen
+        self._event("device_back" if change == "back" else "device_lost",
+                    {"alive": alive, "since_last_sample_ms": None if age is None else round(age * 1000.0, 1)})
+        if change == "lost" and self.state == "running":
+            self._set_state("paused", "pause", {"by": "safety", "reason": "device lost"})
+        elif change == "back" and self._watch.resume_by_itself() and self.state == "paused":
+            self._resume({"by": "safety", "reason": "device back after a short silence"})
+
+    def _take_samples(self) -> None:
+        assert self._sub is not None
         items = self._sub.drain()
         newest, stale = len(items) - MIN_SOLVED, time.monotonic() - MAX_LAG_S  # one clock read per batch
         for k, item in enumerate(items):
             self._on_sample(item, solve=k >= newest or item.arrival >= stale)
-        ok = self._device_ok()
-        now = time.monotonic()
-        if ok and not self._device_online:
-            # Back only after BACK_S of regular samples, so a stuttering device does not flap.
-            self._ok_since = self._ok_since if self._ok_since is not None else now
-            ok = now - self._ok_since >= BACK_S
-        if not ok:
-            self._ok_since = None
-        if ok != self._device_online:
-            self._device_online = ok
-            st = self.hub.latest(self.device_id) if self.hub is not None and self.device_id else None
-            age_ms = None if st is None or st.age_s is None else round(st.age_s * 1000.0, 1)
-            detail = {"alive": bool(st and st.alive), "since_last_sample_ms": age_ms}
-            self._event("device_back" if ok else "device_lost", detail)
-            if not ok and self.state == "running":
-                self._set_state("paused", "pause", {"by": "safety", "reason": "device lost"})
 
     def _on_sample(self, item: Received, solve: bool = True) -> None:
         msg = item.msg
@@ -401,7 +408,7 @@ class SessionRunner:
         pipe = self.pipe
         item = self._last_sample
         ctx = FrameContext(self.session_id, self.mode, pipe.config.version, pipe.config.game.safety_margin,
-                           self.state, self._device_online, self._rating_due, self._safety,
+                           self.state, self._watch.online, self._rating_due, self._safety,
                            None if item is None else int(item.msg.t_ns), self._pose, self._force, self._joints)
         frame = session_frame(pipe, ctx, self._seq, time.time_ns())
         if self.camera is not None:
