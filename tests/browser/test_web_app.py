@@ -9,6 +9,7 @@ import contextlib
 import re
 import subprocess
 from pathlib import Path
+from urllib.parse import urlencode
 
 import httpx
 import pytest
@@ -80,9 +81,14 @@ def _start(page, timeout_s: float = 240) -> None:
 
 def test_app_routes_answer_their_page_and_api_is_untouched(web_server: WebServer) -> None:
     base = web_server.base_url
-    for path in ("/login", "/patients", "/patients/1", "/sessions/1", "/sessions/1/report", "/devices"):
-        r = httpx.get(base + path)
+    r = httpx.get(base + "/login")
+    assert r.status_code == 200 and "/dashboard.js" in r.text
+    for path in ("/patients", "/patients/1", "/sessions/1", "/sessions/1/report?x=1", "/devices"):
+        # signed in: the page; not signed in: the server sends the browser to /login and back
+        r = web_server.api.get(base + path)
         assert r.status_code == 200 and "/dashboard.js" in r.text, path
+        r = httpx.get(base + path)
+        assert r.status_code == 303 and r.headers["location"] == "/login?" + urlencode({"next": path}), path
     r = httpx.get(base + "/play/some-token")
     assert r.status_code == 200 and "/play.js" in r.text and "/dashboard.js" not in r.text
     assert httpx.get(base + "/dashboard.js").headers["content-type"].startswith("text/javascript")

@@ -6,17 +6,18 @@ from __future__ import annotations
 import contextlib
 from collections.abc import AsyncIterator
 from pathlib import Path
+from urllib.parse import urlencode
 
-from fastapi import FastAPI
-from fastapi.responses import FileResponse, HTMLResponse
+from fastapi import FastAPI, Request
+from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from fastapi.staticfiles import StaticFiles
 
 from cuffguard import __version__
 from cuffguard.api.errors import ERROR_RESPONSES, out_of_range_id
-from cuffguard.api.routes import audit, auth, devices, health, patients, play, users, viz
+from cuffguard.api.routes import audit, auth, devices, health, login_form, patients, play, users, viz
 from cuffguard.api.routes import calibrations as calibration_routes
 from cuffguard.api.routes import sessions as sessions_routes
-from cuffguard.api.security import LoginRateLimiter
+from cuffguard.api.security import LoginRateLimiter, signed_in
 from cuffguard.api.settings import Settings
 from cuffguard.bus.connection import open_connection
 from cuffguard.session.device_hub import DeviceHub
@@ -49,7 +50,13 @@ def _add_spa_routes(app: FastAPI, web_dir: Path) -> None:
     reload or a shared link works; /api/* and the built assets are left to their own routes."""
     headers = {"Cache-Control": "no-cache"}
 
-    def dashboard() -> FileResponse:
+    def dashboard(request: Request) -> Response:
+        # A clinician page without a valid sign-in goes to /login (and back afterwards) before any
+        # script runs; the app still handles a sign-in that expires while a page is open.
+        if request.url.path != "/login" and not signed_in(request):
+            here = request.url.path + (f"?{request.url.query}" if request.url.query else "")
+            return RedirectResponse("/login?" + urlencode({"next": here}), status_code=303,
+                                    headers={"Cache-Control": "no-store"})
         return FileResponse(web_dir / "index.html", headers=headers)
 
     def play_page() -> FileResponse:
@@ -99,6 +106,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(calibration_routes.router, prefix="/api/v1", responses=ERROR_RESPONSES)  # issue 15
     app.state.login_limiter = LoginRateLimiter()  # in memory, per process
     app.include_router(viz.router)  # /viz/<session_id>/ (issue 14), before the web mount
+    app.include_router(login_form.router)  # POST /login: the sign-in page's native form post
     if (settings.web_dir / "index.html").is_file():
         _add_spa_routes(app, settings.web_dir)
         app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="web")

@@ -56,6 +56,11 @@ def _resolve(conn: Request | WebSocket) -> tuple[AuthSession, User] | None:
     return AuthSessionRepository(conn.app.state.db).resolve(cookie, idle_s=settings.session_idle_s)
 
 
+def signed_in(request: Request) -> bool:
+    """Whether the request carries a valid (unexpired) sign-in cookie; for page loads, no audit."""
+    return _resolve(request) is not None
+
+
 def _deny(conn: Request | WebSocket, user_id: int | None, action: str, reason: str) -> None:
     method = getattr(conn, "method", "WS")
     AuditRepository(conn.app.state.db).record(user_id, action, patient_id=_path_patient_id(conn),

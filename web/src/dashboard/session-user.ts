@@ -1,7 +1,7 @@
-// Who is signed in (from the login answer, kept for this tab) and the sign-in/out calls.
+// Who is signed in (from GET /auth/me after the sign-in form, kept for this tab) and signing out.
 import { signal } from "@preact/signals";
-import { api, forgetLogin, rememberedUser, rememberLogin, setUnauthorizedHandler, loginUrl } from "../lib/api";
-import type { LoginAnswer, User } from "../lib/rest";
+import { api, forgetLogin, rememberedUser, setUnauthorizedHandler, loginUrl } from "../lib/api";
+import type { User } from "../lib/rest";
 import { navigate } from "./router";
 
 export const user = signal<User | null>(rememberedUser<User>());
@@ -10,12 +10,6 @@ setUnauthorizedHandler(() => {
   user.value = null;
   navigate(loginUrl(), true);
 });
-
-export async function signIn(email: string, password: string): Promise<void> {
-  const ans = await api.post<LoginAnswer>("/auth/login", { email, password });
-  rememberLogin(ans.csrf_token, ans.user);
-  user.value = ans.user;
-}
 
 export async function signOut(): Promise<void> {
   try { await api.post("/auth/logout"); } catch { /* signed out anyway */ }

@@ -16,7 +16,8 @@ from cuffguard.api.security import (
 )
 from cuffguard.store.audit import AuditRepository
 from cuffguard.store.auth_sessions import AuthSessionRepository
-from cuffguard.store.users import MAX_PASSWORD_LENGTH, UserRepository
+from cuffguard.store.db import Database
+from cuffguard.store.users import MAX_PASSWORD_LENGTH, User, UserRepository
 
 #: Name of the readable "someone signed in here" cookie (value "1"; never a credential).
 SIGNED_IN_HINT = "cg_signed_in"
@@ -43,11 +44,12 @@ class SessionOut(BaseModel):
     csrf_token: str
 
 
-@router.post("/auth/login", response_model=SessionOut)
-async def login(body: LoginIn, request: Request, response: Response, db: DbDep) -> dict:
-    """Sign in: sets the ``cg_session`` cookie and answers the CSRF token for unsafe requests."""
+async def check_credentials(request: Request, db: Database, email: str, password: str) -> User:
+    """The user for ``email``/``password`` (argon2 off the loop), or HTTPException 429 (rate limit) /
+    401; failures are rate-limited per email and per client and audited. Shared by the JSON sign-in
+    and the HTML form (:mod:`cuffguard.api.routes.login_form`)."""
     client = client_address(request)
-    email = body.email.strip().lower()
+    email = email.strip().lower()
     keys = [f"email:{email}", f"client:{client}"]
     limiter, audit = login_limiter(request), AuditRepository(db)
     retry = limiter.retry_after(keys)
@@ -55,23 +57,35 @@ async def login(body: LoginIn, request: Request, response: Response, db: DbDep) 
         audit.record(None, "auth.rate_limited", client=client, allowed=False, detail=f"email {email}")
         raise HTTPException(status.HTTP_429_TOO_MANY_REQUESTS, "too many failed sign-ins; try again later",
                             headers={"Retry-After": str(retry)})
-    users = UserRepository(db)
-    user = await run_in_threadpool(users.authenticate, email, body.password)  # argon2: keep the loop free
+    user = await run_in_threadpool(UserRepository(db).authenticate, email, password)  # argon2: keep the loop free
     if user is None:
         limiter.failed(keys)
         audit.record(None, "auth.login_failed", client=client, allowed=False, detail=f"email {email}")
         raise HTTPException(status.HTTP_401_UNAUTHORIZED, BAD_CREDENTIALS)
+    return user
+
+
+def start_session(request: Request, db: Database, user: User, response: Response) -> str:
+    """Create the sign-in session, set its cookies on ``response``, audit; returns the CSRF token."""
+    client = client_address(request)
     settings = request.app.state.settings
     cookie, session = AuthSessionRepository(db).create(user.id, settings.session_absolute_s, client=client)
     response.set_cookie(SESSION_COOKIE, cookie, max_age=int(settings.session_absolute_s), path="/",
                         httponly=True, samesite="strict", secure=cookie_secure(request))
     # A readable hint (no secret: the HttpOnly cookie decides) that lets a page opened with only the
-    # cookies — a new tab, a link — ask GET /auth/me instead of sending the clinician to /login.
+    # cookies — a new tab, a link, the form sign-in's redirect — ask GET /auth/me instead of /login.
     response.set_cookie(SIGNED_IN_HINT, "1", max_age=int(settings.session_absolute_s), path="/",
                         httponly=False, samesite="strict", secure=cookie_secure(request))
     response.headers["Cache-Control"] = "no-store"
-    audit.record(user.id, "auth.login", client=client)
-    return {"user": user.public(), "csrf_token": session.csrf_token}
+    AuditRepository(db).record(user.id, "auth.login", client=client)
+    return session.csrf_token
+
+
+@router.post("/auth/login", response_model=SessionOut)
+async def login(body: LoginIn, request: Request, response: Response, db: DbDep) -> dict:
+    """Sign in: sets the ``cg_session`` cookie and answers the CSRF token for unsafe requests."""
+    user = await check_credentials(request, db, body.email, body.password)
+    return {"user": user.public(), "csrf_token": start_session(request, db, user, response)}
 
 
 @router.get("/auth/me", response_model=SessionOut)
