@@ -3,8 +3,7 @@
 The thread (never the asyncio loop, never a Zenoh callback) wakes on each device sample (a
 :class:`~cuffguard.session.device_hub.Subscription`) or on its own timer and, in order: applies
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
-(:meth:`Pipeline.observe`, at the device's rate; samples that waited past ``MAX_LAG_S``, which only a
-starved thread lets happen, are held with the last forces instead), checks the device (lost →
+(:mod:`cuffguard.session.device_intake`, at the device's rate), checks the device (lost →
 paused, back, a short stutter resumed by itself: :mod:`cuffguard.session.device_watch`), sends the
 robot a heartbeat every ``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when
 due, ≥ 10 Hz) and one game frame, then publishes the newest frame. Samples and events are written in
@@ -27,13 +26,12 @@ from collections.abc import Callable
 import numpy as np
 
 from cuffguard.biomech.robot_angles import BraceGeometry
-from cuffguard.bus import codec
-from cuffguard.bus.messages import PoseIntent, RobotCmd, RobotState
+from cuffguard.bus.messages import PoseIntent, RobotCmd
 from cuffguard.game.laptop import LaptopConfig, step_dot
 from cuffguard.game.pipeline import Pipeline
 from cuffguard.session.camera_stage import CameraStage
-from cuffguard.session.device_hub import DeviceHub, Received, Subscription
-from cuffguard.session.device_setup import angles_of, arm_wrench_of
+from cuffguard.session.device_hub import DeviceHub, Subscription
+from cuffguard.session.device_intake import MAX_DT_S, DeviceIntake
 from cuffguard.session.device_watch import LOST_GRACE_S, DeviceWatch
 from cuffguard.session.frames import FrameContext, board_message, sample_columns, sample_values, session_frame
 from cuffguard.store.samples import SampleRepository
@@ -44,12 +42,6 @@ log = logging.getLogger(__name__)
 TICK_S = 1.0 / 30.0
 HEARTBEAT_S = 0.04
 FLUSH_S = 0.5
-MAX_DT_S = 0.1
-#: A sample that waited longer than this [s] (a starved thread's backlog) is held, not solved, unless it
-#: is among the newest ``MIN_SOLVED`` of its batch: the loop stays responsive (device-lost checks,
-#: heartbeats, frames) and catches up (Pipeline.hold). A burst of fresh samples is solved in full.
-MAX_LAG_S = 0.1
-MIN_SOLVED = 4
 #: A join link still shows the final score (an ``end`` message, no game) this long after the end [s].
 TOKEN_GRACE_S = 300.0
 END_STATES = {"completed": "completed", "safety_stop": "safety_stop", "timeout": "stopped"}
@@ -88,11 +80,7 @@ class SessionRunner:
         self._sample_seq = 0
         self._sub: Subscription | None = None
         # device / player state (loop thread only)
-        self._pose = pipeline.q.copy()
-        self._force: np.ndarray | None = None
-        self._joints: np.ndarray | None = None
-        self._last_sample: Received | None = None
-        self._prev: tuple[np.ndarray, int] | None = None
+        self.intake = DeviceIntake(pipeline, setup, camera)
         self._watch = DeviceWatch()
         self._pointer = pipeline.q[:2].copy()
         self._layer = pipeline.layer
@@ -273,7 +261,7 @@ class SessionRunner:
         return None
 
     def _resume(self, detail: dict) -> None:
-        self._prev = None
+        self.intake.restart()
         self._set_state("running", "resume", detail)
         if self.mode == "robot":
             self._robot("heartbeat")
@@ -333,36 +321,7 @@ class SessionRunner:
 
     def _take_samples(self) -> None:
         assert self._sub is not None
-        items = self._sub.drain()
-        newest, stale = len(items) - MIN_SOLVED, time.monotonic() - MAX_LAG_S  # one clock read per batch
-        for k, item in enumerate(items):
-            self._on_sample(item, solve=k >= newest or item.arrival >= stale)
-
-    def _on_sample(self, item: Received, solve: bool = True) -> None:
-        msg = item.msg
-        try:
-            q = angles_of(msg, self.setup) if self.camera is None else self.camera.angles_of(msg, self.setup)
-            wrench = arm_wrench_of(msg, self.setup)
-        except ValueError:
-            self.pipe.solver_failures += 1  # an unconvertible pose counts as a failed frame
-            return
-        if q is None:
-            return
-        self._last_sample = item
-        self._pose = q
-        self._force = None if wrench is None else wrench[:3]
-        self._joints = np.array(codec.array(msg, "q"), dtype=float) if isinstance(msg, RobotState) else None
-        if self.state != "running":
-            self._prev = None
-            return
-        prev, self._prev = self._prev, (q, msg.t_ns)
-        if prev is None:
-            return
-        dt = min(max((msg.t_ns - prev[1]) * 1e-9, 1e-3), MAX_DT_S)
-        if solve:
-            self.pipe.observe(q, (q - prev[0]) / dt, dt, wrench)
-        else:
-            self.pipe.hold(dt)
+        self.intake.take(self._sub.drain(), self.state == "running")
 
     # game ----------------------------------------------------------------------------------------------
     def _tick(self, dt: float) -> None:
@@ -371,9 +330,9 @@ class SessionRunner:
             if self.mode == "laptop":
                 q = step_dot(pipe.q, self._pointer, self._layer, pipe.board, dt, self.laptop)
                 pipe.observe(q, (q - pipe.q) / dt, dt)
-                self._pose = q
+                self.intake.pose = q
             else:
-                q = self._pose
+                q = self.intake.pose
             layer_before = pipe.layer
             pipe.balance(q, pipe.t_s)
             tick = pipe.tick(q, dt)
@@ -397,7 +356,7 @@ class SessionRunner:
                 self._end(END_STATES.get(reason, "stopped"), reason)
 
     def _sample_row(self) -> np.ndarray:
-        row = sample_values(self.pipe, self._pose, self._force)
+        row = sample_values(self.pipe, self.intake.pose, self.intake.force)
         if self.camera is None:
             return row
         for t_s, gap_s in self.camera.take_gaps():
@@ -406,10 +365,11 @@ class SessionRunner:
 
     def _publish_frame(self) -> None:
         pipe = self.pipe
-        item = self._last_sample
+        intake = self.intake
+        item = intake.last
         ctx = FrameContext(self.session_id, self.mode, pipe.config.version, pipe.config.game.safety_margin,
                            self.state, self._watch.online, self._rating_due, self._safety,
-                           None if item is None else int(item.msg.t_ns), self._pose, self._force, self._joints)
+                           None if item is None else int(item.msg.t_ns), intake.pose, intake.force, intake.joints)
         frame = session_frame(pipe, ctx, self._seq, time.time_ns())
         if self.camera is not None:
             frame["camera"] = self.camera.fields()
