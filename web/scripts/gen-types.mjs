@@ -13,9 +13,11 @@ const out = join(here, "..", "src", "contracts.ts");
 const lit = (v) => JSON.stringify(v);
 const paren = (t) => (t.includes("|") || t.includes("&") ? `(${t})` : t);
 
-/** TypeScript type of one JSON-Schema node (the subset the contracts use). */
+/** TypeScript type of one JSON-Schema node (the subset the contracts and shared/openapi.json use). A `$ref`
+ *  (OpenAPI `#/components/schemas/Name`) is the type named after its last segment (scripts/gen-rest.mjs). */
 export function tsType(s) {
   if (s === true || s === undefined || Object.keys(s).length === 0) return "unknown";
+  if (s.$ref) return s.$ref.split("/").pop();
   if ("const" in s) return lit(s.const);
   if (s.anyOf || s.oneOf) return [...new Set((s.anyOf ?? s.oneOf).map(tsType))].join(" | ");
   const types = s.type === undefined ? (s.enum ? ["enum"] : ["unknown"]) : [].concat(s.type);

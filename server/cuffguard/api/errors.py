@@ -17,10 +17,18 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel
 
 
+class ValidationIssue(BaseModel):
+    """One of FastAPI's request-validation errors (it may carry more keys: ``input``, ``ctx``, ``url``)."""
+
+    loc: list[str | int]
+    msg: str
+    type: str
+
+
 class ErrorOut(BaseModel):
     """``detail``: one readable line, or (request validation) a list of FastAPI's error objects."""
 
-    detail: str | list[dict[str, Any]]
+    detail: str | list[ValidationIssue]
 
 
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {

@@ -1,55 +1,48 @@
-// REST shapes of /api/v1 (coord contract: accounts and sessions APIs). The WebSocket messages are
-// generated from shared/schemas into ../contracts.ts; REST bodies have no schema file, so they are
-// written here once, next to the client that uses them.
+// REST shapes of /api/v1. Every body the server describes with a Pydantic model is generated from its
+// OpenAPI document (shared/openapi.json → ./rest.gen.ts, `npm run gen`) and re-exported here under the names
+// the app uses; only what the document does not describe (routes that answer a plain dict) is written by hand
+// below, each saying so. The WebSocket messages are generated from shared/schemas into ../contracts.ts.
+import type * as gen from "./rest.gen";
 
-export interface ApiErrorBody {
-  detail?: string | { loc?: (string | number)[]; msg?: string; type?: string }[];
-}
+/** An error answer (API: ErrorOut). Partial: a non-ok answer may come from a proxy rather than the API. */
+export type ApiErrorBody = Partial<gen.ErrorOut>;
+/** One request-validation error of a 422 answer (API: ValidationIssue). */
+export type ValidationIssue = gen.ValidationIssue;
 
-export interface User {
-  id: number;
-  email: string;
-  display_name: string;
-  role: "clinician" | "admin";
-}
+/** The signed-in account (API: UserOut). */
+export type User = gen.UserOut;
+/** Answer of POST /auth/login and GET /auth/me (API: SessionOut — a sign-in session, not a therapy session). */
+export type LoginAnswer = gen.SessionOut;
+/** An account as an admin sees it (API: UserAdminOut). */
+export type UserAdmin = gen.UserAdminOut;
 
-export interface LoginAnswer {
-  user: User;
-  csrf_token: string;
-}
+/** API: PatientOut. */
+export type Patient = gen.PatientOut;
+/** Body of POST /patients (API: PatientIn). */
+export type NewPatient = gen.PatientIn;
+/** Body of PATCH /patients/{id} (API: PatientPatch). */
+export type PatientPatch = gen.PatientPatch;
+/** A clinician with access to a patient (API: ClinicianOut). */
+export type PatientClinician = gen.ClinicianOut;
 
-export interface Patient {
-  id: number;
-  code: string;
-  display_name: string;
-  side: "left" | "right";
-  sex: "female" | "male";
-  mass_kg: number;
-  upper_arm_m: number;
-  forearm_m: number;
-  hand_m: number;
-  tmax_nm: number | null;
-  notes: string;
-  created_at: string | number;
-  archived: boolean;
-}
+/** API: CalibrationOut. Its `values` are a free-form object in the API: numbers and labels; a strength test
+ *  also keeps its evidence series (`evidence_*` arrays), an F/R fit its `sessions`. */
+export type Calibration = gen.CalibrationOut;
 
-export type NewPatient = Omit<Patient, "id" | "created_at" | "archived" | "tmax_nm"> & { tmax_nm?: number | null };
+/** A device as GET /devices lists it (API: Device). */
+export type DeviceSummary = gen.Device;
 
-export interface Calibration {
-  id: number;
-  patient_id: number;
-  kind: "tmax" | "fr_fit";
-  /** Numbers and labels; a strength test also keeps its evidence series (`evidence_*` arrays), an F/R fit its
-   *  `sessions`. */
-  values: Record<string, number | string | null | boolean | (number | string)[]>;
-  evidence_session_id: number | null;
-  created_at: string | number;
-}
+// Sessions (server/cuffguard/api/routes/sessions.py). The request body is in the OpenAPI document; the answers
+// are plain dicts there (no response model), so their shapes below are hand-written.
 
+/** Body of POST /sessions (API: SessionIn; omitted fields take the server's defaults). */
+export type NewSession = gen.SessionIn;
+export type SessionMode = gen.SessionIn["mode"];
+
+/** Hand-written: not in the OpenAPI document (the session answers have no response model). */
 export type SessionState = "created" | "running" | "paused" | "completed" | "stopped" | "safety_stop" | "interrupted";
-export type SessionMode = "robot" | "camera" | "laptop";
 
+/** Hand-written: not in the OpenAPI document (part of the session answer, a plain dict). */
 export interface SessionResult {
   overshoot: Record<string, number>;
   thesis_overshoot: number;
@@ -59,14 +52,16 @@ export interface SessionResult {
   end_reason: string;
 }
 
+/** Hand-written: not in the OpenAPI document (GET/POST /sessions… answer a plain dict). The request fields
+ *  reuse SessionIn's types so that the two cannot drift apart. */
 export interface Session {
   id: number;
   patient_id: number;
   device_id: string | null;
   mode: SessionMode;
   targets: Record<string, number>;
-  version: "controller" | "baseline";
-  balancer: "thesis" | "predictive";
+  version: NonNullable<gen.SessionIn["version"]>;
+  balancer: NonNullable<gen.SessionIn["balancer"]>;
   margin: number;
   max_duration_s: number;
   state: SessionState;
@@ -79,52 +74,44 @@ export interface Session {
   browser_intent?: boolean;
 }
 
-export interface NewSession {
-  patient_id: number;
-  device_id: string | null;
-  mode: SessionMode;
-  targets: Record<string, number>;
-  version: "controller" | "baseline";
-  balancer: "thesis" | "predictive";
-  margin: number;
-  max_duration_s: number;
-  /** Seconds between the patient's 0–10 exertion prompts. */
-  rating_period_s?: number;
-}
-
+/** Hand-written: not in the OpenAPI document (GET /sessions/{id}/events answers a list of dicts). */
 export interface SessionEvent {
   t_s: number;
   kind: string;
   detail: unknown;
 }
 
+/** Hand-written: not in the OpenAPI document (GET /sessions/{id}/samples has no response model: JSON or CSV). */
 export interface SamplesPage {
   columns: string[];
   rows: (number | string | null)[][];
   next_offset: number | null;
 }
 
+/** Hand-written: not in the OpenAPI document (POST /sessions/{id}/join answers a plain dict). */
 export interface JoinAnswer {
   token: string;
   url: string;
 }
 
-export interface DeviceSummary {
-  id: string;
-  kind: string;
-  online: boolean;
-  last_seen: number | null;
-  rate_hz: number;
-}
-
 export const ENDED: ReadonlySet<SessionState> = new Set(["completed", "stopped", "safety_stop", "interrupted"]);
 
-// Camera calibration (server/cuffguard/api/routes/calibrations.py; docs/camera-sessions.md).
+// Camera calibration (server/cuffguard/api/routes/calibrations.py; docs/camera-sessions.md). The request bodies
+// are in the OpenAPI document; the answers are plain dicts there, so their shapes below are hand-written.
 
-/** Phase of a strength test: `waiting` for a horizontal arm, `holding`, then `done` or `refused`. */
+/** Body of POST /patients/{id}/strength-tests (API: StrengthTestIn). */
+export type NewStrengthTest = gen.StrengthTestIn;
+/** Body of POST /patients/{id}/calibrations/dynamometer (API: DynamometerIn). */
+export type DynamometerBody = gen.DynamometerIn;
+/** Body of POST /patients/{id}/calibrations/fr-fit (API: FrFitIn). */
+export type FrFitBody = gen.FrFitIn;
+
+/** Hand-written: not in the OpenAPI document. Phase of a strength test: `waiting` for a horizontal arm,
+ *  `holding`, then `done` or `refused`. */
 export type StrengthPhase = "waiting" | "holding" | "done" | "refused";
 
-/** The newest camera frame of a strength test (only `t_s` and `tracking` when the arm was not tracked). */
+/** Hand-written: not in the OpenAPI document. The newest camera frame of a strength test (only `t_s` and
+ *  `tracking` when the arm was not tracked). */
 export interface StrengthLive {
   t_s?: number;
   tracking?: boolean;
@@ -135,6 +122,7 @@ export interface StrengthLive {
   hold_s?: number;
 }
 
+/** Hand-written: not in the OpenAPI document (part of the strength-test answer, a plain dict). */
 export interface StrengthResult {
   method: "hold";
   tmax_nm: number;
@@ -149,6 +137,7 @@ export interface StrengthResult {
   skipped_frames: number;
 }
 
+/** Hand-written: not in the OpenAPI document (the strength-test routes answer a plain dict). */
 export interface StrengthTest {
   id: number;
   patient_id: number;
@@ -166,12 +155,7 @@ export interface StrengthTest {
   created_at: number;
 }
 
-export interface NewStrengthTest {
-  device_id: string;
-  held_weight_kg?: number;
-  apply?: boolean;
-}
-
+/** Hand-written: not in the OpenAPI document (POST …/calibrations/dynamometer answers a plain dict). */
 export interface DynamometerAnswer {
   id: number;
   patient_id: number;
@@ -180,6 +164,7 @@ export interface DynamometerAnswer {
   applied: boolean;
 }
 
+/** Hand-written: not in the OpenAPI document (POST …/calibrations/fr-fit answers a plain dict). */
 export interface FrFitAnswer {
   id: number;
   patient_id: number;

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from fastapi import APIRouter, HTTPException, Request, Response, status
 from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, ConfigDict, Field
@@ -36,7 +38,7 @@ class UserOut(BaseModel):
     id: int
     email: str
     display_name: str
-    role: str
+    role: Literal["clinician", "admin"]
 
 
 class SessionOut(BaseModel):

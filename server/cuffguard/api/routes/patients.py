@@ -89,8 +89,8 @@ class PatientOut(BaseModel):
     id: int
     code: str
     display_name: str | None
-    side: str
-    sex: str
+    side: Literal["left", "right"]
+    sex: Literal["male", "female"]
     mass_kg: float
     upper_arm_m: float
     forearm_m: float
@@ -117,14 +117,14 @@ class ClinicianOut(BaseModel):
     user_id: int
     email: str
     display_name: str
-    role: str
+    role: Literal["owner", "shared"]  # this clinician's access to the patient
     added_at: float
 
 
 class CalibrationOut(BaseModel):
     id: int
     patient_id: int
-    kind: str
+    kind: Literal["tmax", "fr_fit"]
     values: dict
     evidence_session_id: int | None
     created_at: float

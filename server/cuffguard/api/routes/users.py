@@ -27,7 +27,7 @@ class UserAdminOut(BaseModel):
     id: int
     email: str
     display_name: str
-    role: str
+    role: Literal["clinician", "admin"]
     disabled: bool
     created_at: float
 

@@ -4,8 +4,8 @@
 import { useSignal } from "@preact/signals";
 import { api, ApiError } from "../../lib/api";
 import { num, when } from "../../lib/format";
-import { type DeviceSummary, type DynamometerAnswer, ENDED, type FrFitAnswer, type Patient, type Session,
-         type SessionEvent } from "../../lib/rest";
+import { type DeviceSummary, type DynamometerAnswer, type DynamometerBody, ENDED, type FrFitAnswer,
+         type FrFitBody, type Patient, type Session, type SessionEvent } from "../../lib/rest";
 import { described, Field, Problem, useLoad } from "../components/common";
 import { Link } from "../router";
 import { loadDevices } from "./new-session";
@@ -23,8 +23,8 @@ function DynamometerForm({ patient, onStored }: { patient: Patient; onStored: ()
     answer.value = null;
     busy.value = true;
     try {
-      answer.value = await api.post<DynamometerAnswer>(`/patients/${patient.id}/calibrations/dynamometer`,
-                                                       { fmax_n: Number(fmax.value), apply: apply.value });
+      const body: DynamometerBody = { fmax_n: Number(fmax.value), apply: apply.value };
+      answer.value = await api.post<DynamometerAnswer>(`/patients/${patient.id}/calibrations/dynamometer`, body);
       onStored();
     } catch (e) {
       errors.value = e instanceof ApiError ? e.fieldErrors() : { _: String(e) };
@@ -83,7 +83,8 @@ function FrFitPanel({ patient, sessions, onStored }: { patient: Patient; session
     busy.value = true;
     try {
       const ids = [...picked.value].sort((a, b) => a - b);
-      answer.value = await api.post<FrFitAnswer>(`/patients/${patient.id}/calibrations/fr-fit`, { session_ids: ids });
+      const body: FrFitBody = { session_ids: ids };
+      answer.value = await api.post<FrFitAnswer>(`/patients/${patient.id}/calibrations/fr-fit`, body);
       onStored();
     } catch (e) {
       error.value = (e as Error).message;

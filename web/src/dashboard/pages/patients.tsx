@@ -5,32 +5,34 @@ import type { NewPatient, Patient } from "../../lib/rest";
 import { described, Field, Problem, useLoad } from "../components/common";
 import { Link, navigate } from "../router";
 
-const EMPTY: Record<string, string> = { code: "", display_name: "", side: "right", sex: "female", mass_kg: "",
+/** The form: one text field per field of the API's PatientIn (the compiler checks that none is missing). */
+const EMPTY: Record<keyof NewPatient, string> = { code: "", display_name: "", side: "right", sex: "female", mass_kg: "",
   upper_arm_m: "", forearm_m: "", hand_m: "", tmax_nm: "", notes: "" };
 
-const NUMERIC = ["mass_kg", "upper_arm_m", "forearm_m", "hand_m", "tmax_nm"];
+const NUMERIC: (keyof NewPatient)[] = ["mass_kg", "upper_arm_m", "forearm_m", "hand_m", "tmax_nm"];
 
 function NewPatientForm({ onDone }: { onDone: () => void }) {
   const values = useSignal({ ...EMPTY });
   const errors = useSignal<Record<string, string>>({});
-  const set = (k: string) => (e: Event) => {
+  const set = (k: keyof NewPatient) => (e: Event) => {
     values.value = { ...values.value, [k]: (e.currentTarget as HTMLInputElement).value };
   };
   const submit = async (ev: Event) => {
     ev.preventDefault();
     const v = values.value;
+    // The fields as typed: an empty number field goes as null, so that the server's 422 names it.
     const body: Record<string, unknown> = { ...v };
     for (const k of NUMERIC) body[k] = v[k] === "" ? null : Number(v[k]);
     if (body.tmax_nm === null) delete body.tmax_nm;
     try {
-      const p = await api.post<Patient>("/patients", body as NewPatient);
+      const p = await api.post<Patient>("/patients", body);
       onDone();
       navigate(`/patients/${p.id}`);
     } catch (err) {
       errors.value = err instanceof ApiError ? err.fieldErrors() : { _: String(err) };
     }
   };
-  const input = (k: string, lab: string, attrs: Record<string, unknown> = {}, hint?: string) => {
+  const input = (k: keyof NewPatient, lab: string, attrs: Record<string, unknown> = {}, hint?: string) => {
     const id = `np-${k}`;
     const f = { error: errors.value[k], hint };
     return (
