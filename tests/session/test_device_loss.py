@@ -1,6 +1,7 @@
-"""The runner's device-loss rule on fakes (no clock involved): a silence past ``LOST_S`` pauses the
-session only if no sample turns up in the ``LOST_GRACE_S`` that follows, during which Zenoh's thread may
-deliver what it queued while this process was starved; a vanished liveliness token pauses at once."""
+"""The runner's device-loss rule on fakes (no real clock): a silence past ``LOST_S`` pauses the session
+only if no sample turns up in the ``LOST_GRACE_S`` that follows, during which Zenoh's thread may deliver
+what it queued while this process was starved; a vanished liveliness token pauses at once; after the
+device is back the clinician resumes."""
 
 from __future__ import annotations
 
@@ -80,32 +81,18 @@ def test_the_rule_stays_within_the_issues_250_ms() -> None:
     assert dw.LOST_S + dw.LOST_GRACE_S <= 0.25
 
 
-def test_a_stutter_resumes_the_session_by_itself_once_the_device_is_back(db, grid, params, monkeypatch) -> None:
+def test_after_the_device_is_back_only_the_clinician_resumes(db, grid, params, monkeypatch) -> None:
     runner, hub, _ = _runner(db, grid, params, delivers=False)
     clock = [100.0]
     monkeypatch.setattr(runner_mod.time, "monotonic", lambda: clock[0])
     hub.age_s = dw.LOST_S + 0.05
     runner._drain_device()
-    assert runner.state == "paused"
+    assert runner.state == "paused" and not runner._watch.online
     hub.age_s, clock[0] = 0.005, 100.3  # samples again after a short silence
     runner._drain_device()
-    assert runner.state == "paused", "back only after BACK_S of regular samples"
+    assert not runner._watch.online, "back only after BACK_S of regular samples"
     clock[0] = 100.3 + dw.BACK_S
     runner._drain_device()
-    assert runner.state == "running"
-    assert _kinds(runner)[-4:] == ["device_lost", "pause", "device_back", "resume"]
-    assert runner.events_since(0)[0][-1]["detail"]["by"] == "safety"
-
-
-def test_after_a_clinicians_pause_the_device_coming_back_does_not_resume(db, grid, params, monkeypatch) -> None:
-    runner, hub, _ = _runner(db, grid, params, delivers=False)
-    clock = [100.0]
-    monkeypatch.setattr(runner_mod.time, "monotonic", lambda: clock[0])
-    hub.age_s = dw.LOST_S + 0.05
-    runner._drain_device()
-    runner._command("pause")  # paused already: refused, but the clinician has taken over
-    hub.age_s, clock[0] = 0.005, 100.2
-    runner._drain_device()
-    clock[0] += dw.BACK_S
-    runner._drain_device()
-    assert runner.state == "paused" and _kinds(runner)[-1] == "device_back"
+    assert runner._watch.online and runner.state == "paused", "the device is back; the session waits"
+    assert _kinds(runner)[-3:] == ["device_lost", "pause", "device_back"]
+    assert runner._command("resume") is None and runner.state == "running"

@@ -1,11 +1,11 @@
-"""The device-loss rule itself (pure): lost, back after BACK_S, stutters vs real losses."""
+"""The device-loss rule itself (pure): lost at once, back after BACK_S of regular samples."""
 
 from __future__ import annotations
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cuffguard.session.device_watch import BACK_S, LOST_S, STUTTER_S, DeviceWatch
+from cuffguard.session.device_watch import BACK_S, LOST_S, DeviceWatch
 
 
 def _lose(w: DeviceWatch, now: float = 10.0, alive: bool = True) -> None:
@@ -27,31 +27,6 @@ def test_back_only_after_back_s_of_regular_samples() -> None:
     assert w.update(True, 0.01, 11.0) is None
     assert w.update(True, 0.01, 11.0 + BACK_S - 0.01) is None
     assert w.update(True, 0.01, 11.0 + BACK_S) == "back" and w.online
-
-
-def test_a_short_silence_with_the_token_present_is_a_stutter() -> None:
-    w = DeviceWatch()
-    _lose(w)
-    w.update(True, 0.01, 10.0 + STUTTER_S - 0.1)
-    assert w.update(True, 0.01, 10.0 + STUTTER_S - 0.1 + BACK_S) == "back"
-    assert w.resume_by_itself() and not w.resume_by_itself(), "one automatic resume per loss"
-
-
-def test_long_silences_vanished_tokens_and_clinicians_are_not_stutters() -> None:
-    long_one = DeviceWatch()
-    _lose(long_one)
-    long_one.update(True, 2.0, 10.0 + STUTTER_S + 0.1)  # still silent past STUTTER_S
-    long_one.update(True, 0.01, 12.0)
-    assert long_one.update(True, 0.01, 12.0 + BACK_S) == "back" and not long_one.resume_by_itself()
-    gone = DeviceWatch()
-    _lose(gone, alive=False)
-    gone.update(True, 0.01, 10.2)
-    assert gone.update(True, 0.01, 10.2 + BACK_S) == "back" and not gone.resume_by_itself()
-    taken_over = DeviceWatch()
-    _lose(taken_over)
-    taken_over.clinician_acted()
-    taken_over.update(True, 0.01, 10.2)
-    assert taken_over.update(True, 0.01, 10.2 + BACK_S) == "back" and not taken_over.resume_by_itself()
 
 
 @given(st.lists(st.tuples(st.booleans(), st.floats(0.0, 3.0), st.floats(0.0, 0.5)), max_size=60))

@@ -4,7 +4,7 @@ The thread (never the asyncio loop, never a Zenoh callback) wakes on each device
 :class:`~cuffguard.session.device_hub.Subscription`) or on its own timer and, in order: applies
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
 (:mod:`cuffguard.session.device_intake`, at the device's rate), checks the device (lost →
-paused, back, a short stutter resumed by itself: :mod:`cuffguard.session.device_watch`), sends the
+paused, back: :mod:`cuffguard.session.device_watch`), sends the
 robot a heartbeat every ``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when
 due, ≥ 10 Hz) and one game frame, then publishes the newest frame. Samples and events are written in
 one transaction every ``FLUSH_S``.
@@ -240,8 +240,6 @@ class SessionRunner:
             done.set()
 
     def _command(self, action: str) -> str | None:
-        if action in ("pause", "resume", "stop"):
-            self._watch.clinician_acted()
         if action == "pause":
             if self.state != "running":
                 return f"session is {self.state}"
@@ -316,8 +314,6 @@ class SessionRunner:
                     {"alive": alive, "since_last_sample_ms": None if age is None else round(age * 1000.0, 1)})
         if change == "lost" and self.state == "running":
             self._set_state("paused", "pause", {"by": "safety", "reason": "device lost"})
-        elif change == "back" and self._watch.resume_by_itself() and self.state == "paused":
-            self._resume({"by": "safety", "reason": "device back after a short silence"})
 
     def _take_samples(self) -> None:
         assert self._sub is not None
