@@ -225,19 +225,24 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         assert history.value.status == 200, history.value.status
         page.locator("figure.plot canvas").first.wait_for()
 
-        # Pause (a stuttering device may have paused it already), then stop: the page becomes the review.
+        # Pause (a stuttering device may have paused it already); what is stored so far can be exported.
         _press_until(page, "Pause", until="Resume")
-        _press_until(page, "Stop", until=re.compile("Download CSV"))
+        with page.expect_download(timeout=30_000) as so_far:
+            page.get_by_role("button", name="Download CSV so far").click()
+        rows_so_far = Path(so_far.value.path()).read_text().splitlines()
+        assert rows_so_far[0].startswith("t_s,") and len(rows_so_far) > 10
+        # Stop: the page becomes the review.
+        _press_until(page, "Stop", until=re.compile("^Download CSV$"))
         page.get_by_role("heading", name=re.compile(r"review")).wait_for(timeout=30_000)
         play.get_by_role("heading", name="Well done!").wait_for(timeout=20_000)
         shot(play, "play-end")
         page.locator("figure.plot canvas").first.wait_for()
         assert page.locator("figure.plot canvas").count() >= 3
         with page.expect_download(timeout=30_000) as dl:
-            page.get_by_role("button", name="Download CSV").click()
+            page.get_by_role("button", name="Download CSV", exact=True).click()
         lines = Path(dl.value.path()).read_text().splitlines()
         assert lines[0].startswith("t_s,") and "fatigue_infraspinatus" in lines[0]
-        assert len(lines) > 10
+        assert len(lines) >= len(rows_so_far)
         with page.expect_download(timeout=30_000) as dl_json:
             page.get_by_role("button", name="Download JSON").click()
         assert dl_json.value.suggested_filename.endswith(".json")

@@ -3,7 +3,7 @@
 // against its target, pose and force, the game mirror, and the embedded 3D view below.
 import { useSignal } from "@preact/signals";
 import { useEffect, useMemo } from "preact/hooks";
-import { api, ApiError } from "../../lib/api";
+import { api, ApiError, download } from "../../lib/api";
 import { clock, deg, fatigueCaption, label, num, SERIES } from "../../lib/format";
 import type { SessionFrame } from "../../lib/messages";
 import { ENDED, type Patient, type Session } from "../../lib/rest";
@@ -128,6 +128,7 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           {model.error.value && <p class="error" role="alert">{model.error.value}</p>}
           <p class="muted small" role="status">Live: {model.status.value}</p>
           <PatientLink sessionId={session.id} />
+          <SoFar id={session.id} />
           <h2 class="card-title">Recent events</h2>
           <ol class="events" aria-label="Recent events">
             {recent.length === 0 && <li class="muted">none yet</li>}
@@ -152,6 +153,23 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           <VizFrame sessionId={session.id} title="3D view of the arm, robot and fatigue grid" />
         </section>
       </div>
+    </>
+  );
+}
+
+/** The samples stored so far, e.g. of a session paused for a long time (written at most 1 s behind). */
+function SoFar({ id }: { id: number }) {
+  const note = useSignal("");
+  const get = async () => {
+    note.value = "Preparing CSV…";
+    try { await download(`/sessions/${id}/samples?format=csv`, `cuffguard-session-${id}-so-far.csv`); note.value = "CSV downloaded."; }
+    catch (err) { note.value = `Export failed: ${(err as Error).message}`; }
+  };
+  return (
+    <>
+      <h2 class="card-title">Recorded so far</h2>
+      <button type="button" onClick={() => void get()}>Download CSV so far</button>
+      {note.value && <p class="muted small" role="status">{note.value}</p>}
     </>
   );
 }
