@@ -5,8 +5,9 @@ The thread (never the asyncio loop, never a Zenoh callback) wakes on each device
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
 (:mod:`cuffguard.session.device_intake`, at the device's rate), checks the device (lost →
 paused, back: :mod:`cuffguard.session.device_watch`), sends the
-robot a heartbeat every ``HEARTBEAT_S`` while running, and every ``TICK_S`` runs the balancer (when
-due, ≥ 10 Hz) and one game frame, then publishes the newest frame. Samples and events are written in
+robot a heartbeat every ``HEARTBEAT_S`` while running, and every ``TICK_S`` (early, right after a
+fresh sample, when due within ``EARLY_S``) runs one game frame, publishes it, and then the balancer
+(when due, ≥ 10 Hz). Samples and events are written in
 one transaction every ``FLUSH_S``.
 
 Robot safety: pausing (by the clinician or because the device was lost), stopping or ending sends
@@ -40,6 +41,7 @@ from cuffguard.store.sessions import SessionRepository
 log = logging.getLogger(__name__)
 
 TICK_S = 1.0 / 30.0
+EARLY_S = 0.5 * TICK_S
 HEARTBEAT_S = 0.04
 FLUSH_S = 0.5
 #: A join link still shows the final score (an ``end`` message, no game) this long after the end [s].
@@ -183,12 +185,14 @@ class SessionRunner:
                 self._wake.clear()
                 self._apply_commands()
                 self._apply_inputs()
-                self._drain_device()
+                sampled = self._drain_device()
                 now = time.monotonic()
                 if self.mode == "robot" and self.state == "running" and now - last_hb >= HEARTBEAT_S:
                     self._robot("heartbeat")
                     last_hb = now
-                if now >= next_tick:
+                # A tick due within EARLY_S runs right after a fresh sample: the frame then shows that
+                # sample (not one up to a device period old); ticks still average TICK_S.
+                if now >= next_tick or (sampled and now >= next_tick - EARLY_S):
                     # A starved thread catches up in frames of about TICK_S (≥ 30 samples per second
                     # of session), at most MAX_DT_S at once: beyond that the session clock lags.
                     elapsed = min(now - last_tick, MAX_DT_S)
@@ -197,6 +201,10 @@ class SessionRunner:
                         if not self.ended:
                             self._tick(elapsed / steps)
                     self._publish_frame()
+                    if self.state == "running":
+                        # After the frame, not before: the balancer (≈ 6 ms when due, ≥ 10 Hz) then never
+                        # delays a frame; its new board goes out with the next one.
+                        self.pipe.balance(self.intake.pose, self.pipe.t_s)
                     last_tick = now
                     next_tick = max(next_tick + TICK_S, now + 0.25 * TICK_S)
                 if now - last_flush >= FLUSH_S or self.ended:
@@ -298,26 +306,30 @@ class SessionRunner:
     def _device_ok(self) -> bool:
         return self.mode == "laptop" or DeviceWatch.fresh(*self._device_seen())
 
-    def _drain_device(self) -> None:
+    def _drain_device(self) -> bool:
+        """Take the device's new samples and check it; True if a sample came."""
         if self._sub is None:
-            return
-        self._take_samples()
+            return False
+        sampled = self._take_samples()
         seen = self._device_seen()
         if self._watch.needs_grace(*seen) and self._sub.wait(LOST_GRACE_S):
-            self._take_samples()
+            sampled = self._take_samples() or sampled
             seen = self._device_seen()
         change = self._watch.update(*seen, time.monotonic())
         if change is None:
-            return
+            return sampled
         alive, age = seen
         self._event("device_back" if change == "back" else "device_lost",
                     {"alive": alive, "since_last_sample_ms": None if age is None else round(age * 1000.0, 1)})
         if change == "lost" and self.state == "running":
             self._set_state("paused", "pause", {"by": "safety", "reason": "device lost"})
+        return sampled
 
-    def _take_samples(self) -> None:
+    def _take_samples(self) -> bool:
         assert self._sub is not None
-        self.intake.take(self._sub.drain(), self.state == "running")
+        items = self._sub.drain()
+        self.intake.take(items, self.state == "running")
+        return bool(items)
 
     # game ----------------------------------------------------------------------------------------------
     def _tick(self, dt: float) -> None:
@@ -330,7 +342,6 @@ class SessionRunner:
             else:
                 q = self.intake.pose
             layer_before = pipe.layer
-            pipe.balance(q, pipe.t_s)
             tick = pipe.tick(q, dt)
             for kind, detail in tick.events:
                 self._event(kind, detail)

@@ -1,9 +1,9 @@
 """The WebSocket stream of one session, shared by the clinician's ``…/live`` and the patient's ``/play/{token}``.
 
 The runner thread calls a tiny notifier (``loop.call_soon_threadsafe``) after each frame or event; this
-coroutine then sends the newest frame (at most ``MAX_RATE_HZ``; frames in between are skipped, never
-queued), a ``board`` first whenever the board or the player's layer changed since this client's last
-one, and (clinicians) the events. A session not started yet is waited for.
+coroutine then sends the newest frame (at most ``MAX_RATE_HZ`` frames in any second, :class:`RateCap`;
+frames in between are skipped, never queued), a ``board`` first whenever the board or the player's
+layer changed since this client's last one, and (clinicians) the events. A session not started yet is waited for.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
+from collections import deque
 from collections.abc import Callable
 
 from fastapi import WebSocket, WebSocketDisconnect
@@ -89,10 +90,28 @@ async def stream_session(websocket: WebSocket, manager: SessionManager, session_
         receiver.cancel()
 
 
+class RateCap:
+    """At most ``rate_hz`` sends in any one-second window, without spacing them evenly: the runner
+    already makes frames at 30 Hz, and an even minimum spacing at the same rate would hold back every
+    frame after one that was late (the delay never shrinks again; measured: +20 ms at p50)."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self.n, self.sent = int(rate_hz), deque[float]()
+
+    def wait_s(self, now: float) -> float:
+        """Seconds to wait before the next send at ``now`` (monotonic) may go."""
+        while self.sent and now - self.sent[0] >= 1.0:
+            self.sent.popleft()
+        return 0.0 if len(self.sent) < self.n else self.sent[0] + 1.0 - now
+
+    def record(self, now: float) -> None:
+        self.sent.append(now)
+
+
 async def _pump(websocket: WebSocket, runner: SessionRunner, fresh: asyncio.Event, receiver: asyncio.Task,
                 clinician: bool, cursor: int) -> None:
-    last_seq, last_board, last_sent = -1, None, 0.0
-    period = 1.0 / MAX_RATE_HZ
+    last_seq, last_board = -1, None
+    cap = RateCap(MAX_RATE_HZ)
     while not receiver.done():
         fresh.clear()
         if clinician:
@@ -101,7 +120,7 @@ async def _pump(websocket: WebSocket, runner: SessionRunner, fresh: asyncio.Even
                 await websocket.send_json({"type": "event", **ev})
         frame = runner.latest_frame()
         if frame is not None and frame["seq"] != last_seq:
-            wait = last_sent + period - time.monotonic()
+            wait = cap.wait_s(time.monotonic())
             if wait > 0:
                 await asyncio.sleep(wait)
                 frame = runner.latest_frame() or frame  # newest wins
@@ -110,7 +129,8 @@ async def _pump(websocket: WebSocket, runner: SessionRunner, fresh: asyncio.Even
                 await websocket.send_json(board)
                 last_board = (board["board_seq"], board["layer"])
             await websocket.send_json(frame if clinician else play_frame(frame))
-            last_seq, last_sent = frame["seq"], time.monotonic()
+            last_seq = frame["seq"]
+            cap.record(time.monotonic())
             if runner.ended and frame["state"] == runner.state and not clinician:
                 await websocket.send_json({"type": "end", "score": frame["score"],
                                            "end_reason": runner.end_reason or runner.state})
