@@ -1,8 +1,8 @@
 """The WebSocket stream of one session, shared by the clinician's ``…/live`` and the patient's ``/play/{token}``.
 
 The runner thread calls a tiny notifier (``loop.call_soon_threadsafe``) after each frame or event; this
-coroutine then sends the newest frame (at most ``MAX_RATE_HZ`` frames in any second, :class:`RateCap`;
-frames in between are skipped, never queued), a ``board`` first whenever the board or the player's
+coroutine then sends the newest frame (the runner makes them at 30 Hz; bursts are capped,
+:class:`RateCap`; frames in between are skipped, never queued), a ``board`` first whenever the board or the player's
 layer changed since this client's last one, and (clinicians) the events. A session not started yet is waited for.
 """
 
@@ -22,6 +22,7 @@ from cuffguard.session.runner import SessionRunner
 from cuffguard.store.sessions import ENDED, SessionRepository
 
 MAX_RATE_HZ = 30.0
+BURST_HEADROOM = 1.2
 #: Patient messages handled by ``on_text``: returns an error message to send back, or None.
 TextHandler = Callable[[str, "SessionRunner | None"], "dict | None"]
 
@@ -91,16 +92,19 @@ async def stream_session(websocket: WebSocket, manager: SessionManager, session_
 
 
 class RateCap:
-    """At most ``rate_hz`` sends in any one-second window, without spacing them evenly: the runner
-    already makes frames at 30 Hz, and an even minimum spacing at the same rate would hold back every
-    frame after one that was late (the delay never shrinks again; measured: +20 ms at p50)."""
+    """At most ``rate_hz`` sends in any one-second window, as a guard against bursts only.
+
+    The runner makes the frames at 30 Hz (``TICK_S``); a cap at exactly that rate, whether as an even
+    spacing or per second, is a queue loaded to 100 %: after one late frame every later frame was held
+    back by the same delay (measured: +20 ms at p50). So the stream caps at ``BURST_HEADROOM`` × 30
+    per second and the runner's schedule keeps the average at 30 Hz."""
 
     def __init__(self, rate_hz: float) -> None:
         self.n, self.sent = int(rate_hz), deque[float]()
 
     def wait_s(self, now: float) -> float:
         """Seconds to wait before the next send at ``now`` (monotonic) may go."""
-        while self.sent and now - self.sent[0] >= 1.0:
+        while self.sent and now - self.sent[0] >= 1.0 - 1e-6:
             self.sent.popleft()
         return 0.0 if len(self.sent) < self.n else self.sent[0] + 1.0 - now
 
@@ -111,7 +115,7 @@ class RateCap:
 async def _pump(websocket: WebSocket, runner: SessionRunner, fresh: asyncio.Event, receiver: asyncio.Task,
                 clinician: bool, cursor: int) -> None:
     last_seq, last_board = -1, None
-    cap = RateCap(MAX_RATE_HZ)
+    cap = RateCap(MAX_RATE_HZ * BURST_HEADROOM)
     while not receiver.done():
         fresh.clear()
         if clinician:
