@@ -3,10 +3,10 @@
 // after the schema and marked `/** openapi: <Name> ... */` with the routes that send or answer it.
 // `node scripts/gen-rest.mjs --check` exits 1 when the committed file is stale; `npm run typecheck` runs the
 // check, `npm run gen` rewrites the file. src/lib/rest.ts re-exports these under the app's names.
-import { readFileSync, writeFileSync } from "node:fs";
+import { readFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
-import { tsType } from "./gen-types.mjs";
+import { tsType, writeOrCheck } from "./gen-types.mjs";
 
 const here = dirname(fileURLToPath(import.meta.url));
 const source = join(here, "..", "..", "shared", "openapi.json");
@@ -88,16 +88,6 @@ export function generate(doc = JSON.parse(readFileSync(source, "utf8"))) {
 }
 
 if (import.meta.url === `file://${process.argv[1]}`) {
-  const text = generate();
-  if (process.argv.includes("--check")) {
-    let current = "";
-    try { current = readFileSync(out, "utf8"); } catch { /* missing counts as stale */ }
-    if (current !== text) {
-      console.error("web/src/lib/rest.gen.ts is stale: run `npm run gen` in web/ (shared/openapi.json changed; "
-        + "refresh that first with `cuffguard openapi` when the server's models changed)");
-      process.exit(1);
-    }
-  } else {
-    writeFileSync(out, text);
-  }
+  writeOrCheck(out, generate(), "web/src/lib/rest.gen.ts is stale: run `npm run gen` in web/ (shared/openapi.json "
+    + "changed; refresh that first with `cuffguard openapi` when the server's models changed)");
 }

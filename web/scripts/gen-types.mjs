@@ -91,16 +91,14 @@ export function generate() {
   ].join("\n");
 }
 
+/** Write `text` to `path`, or with --check on the command line exit 1 (saying `stale`) when it differs. */
+export function writeOrCheck(path, text, stale) {
+  if (!process.argv.includes("--check")) { writeFileSync(path, text); return; }
+  let current = "";
+  try { current = readFileSync(path, "utf8"); } catch { /* missing counts as stale */ }
+  if (current !== text) { console.error(stale); process.exit(1); }
+}
+
 if (import.meta.url === `file://${process.argv[1]}`) {
-  const text = generate();
-  if (process.argv.includes("--check")) {
-    let current = "";
-    try { current = readFileSync(out, "utf8"); } catch { /* missing counts as stale */ }
-    if (current !== text) {
-      console.error("web/src/contracts.ts is stale: run `npm run gen` in web/ (shared/schemas changed)");
-      process.exit(1);
-    }
-  } else {
-    writeFileSync(out, text);
-  }
+  writeOrCheck(out, generate(), "web/src/contracts.ts is stale: run `npm run gen` in web/ (shared/schemas changed)");
 }
