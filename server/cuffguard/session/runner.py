@@ -3,12 +3,11 @@
 The thread (never the asyncio loop, never a Zenoh callback) wakes on each device sample (a
 :class:`~cuffguard.session.device_hub.Subscription`) or on its own timer and, in order: applies
 clinician commands and patient inputs, feeds every new device sample to the muscle stage
-(:mod:`cuffguard.session.device_intake`, at the device's rate), checks the device (lost →
-paused, back: :mod:`cuffguard.session.device_watch`), sends the
-robot a heartbeat every ``HEARTBEAT_S`` while running, and every ``TICK_S`` (early, right after a
-fresh sample, when due within ``EARLY_S``) runs one game frame, publishes it, and then the balancer
-(when due, ≥ 10 Hz). Samples and events are written in
-one transaction every ``FLUSH_S``.
+(:mod:`cuffguard.session.device_intake`, at the device's rate), checks the device (lost → paused,
+back: :mod:`cuffguard.session.device_watch`), sends the robot a heartbeat every ``HEARTBEAT_S`` while
+running, and every ``TICK_S`` (early, right after a fresh sample, when due within ``EARLY_S``) runs
+one game frame, publishes it, and then the balancer (when due, ≥ 10 Hz). Samples and events are
+written in one transaction every ``FLUSH_S``.
 
 Robot safety: pausing (by the clinician or because the device was lost), stopping or ending sends
 the robot ``compliant_hold`` at once and stops the heartbeats, which flow only while the session runs,
