@@ -16,6 +16,7 @@ import hmac
 import math
 import threading
 import time
+import urllib.parse
 from collections import OrderedDict, deque
 from typing import Annotated
 
@@ -54,6 +55,16 @@ def _resolve(conn: Request | WebSocket) -> tuple[AuthSession, User] | None:
         return None
     settings = conn.app.state.settings
     return AuthSessionRepository(conn.app.state.db).resolve(cookie, idle_s=settings.session_idle_s)
+
+
+def same_origin(conn: Request | WebSocket) -> bool:
+    """False when a browser's ``Origin`` names another site than this server's ``Host`` (cross-site form
+    posts and WebSocket upgrades); requests without ``Origin`` (tests, tools) pass: cookies decide."""
+    origin = conn.headers.get("origin")
+    if origin is None:
+        return True
+    o = urllib.parse.urlsplit(origin)
+    return o.scheme in ("http", "https") and o.netloc.lower() == conn.headers.get("host", "").lower()
 
 
 def signed_in(request: Request) -> bool:

@@ -1,9 +1,10 @@
 """The WebSocket stream of one session, shared by the clinician's ``…/live`` and the patient's ``/play/{token}``.
 
-The runner thread calls a tiny notifier (``loop.call_soon_threadsafe``) after each frame or event; this
-coroutine then sends the newest frame (the runner makes them at 30 Hz; bursts are capped,
-:class:`RateCap`; frames in between are skipped, never queued), a ``board`` first whenever the board or the player's
-layer changed since this client's last one, and (clinicians) the events. A session not started yet is waited for.
+The runner thread calls a tiny notifier (``loop.call_soon_threadsafe``) after each frame or event;
+this coroutine then sends the newest frame (the runner makes them at 30 Hz; bursts are capped,
+:class:`RateCap`; frames in between are skipped, never queued), a ``board`` first whenever the board
+or the player's layer changed since this client's last one, and (clinicians) the events. A session
+not started yet is waited for.
 """
 
 from __future__ import annotations

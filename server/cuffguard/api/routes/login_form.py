@@ -14,14 +14,15 @@ always send ``Origin`` on a form POST.
 
 from __future__ import annotations
 
-from urllib.parse import parse_qs, urlencode, urlsplit
+from urllib.parse import parse_qs, urlencode
 
 from fastapi import APIRouter, HTTPException, Request, status
 from fastapi.responses import RedirectResponse, Response
+from pydantic import ValidationError
 
 from cuffguard.api.deps import DbDep
-from cuffguard.api.routes.auth import check_credentials, start_session
-from cuffguard.store.users import MAX_PASSWORD_LENGTH
+from cuffguard.api.routes.auth import LoginIn, check_credentials, start_session
+from cuffguard.api.security import same_origin
 
 router = APIRouter()
 #: A sign-in form is three short fields; anything longer is refused unread.
@@ -37,14 +38,6 @@ def safe_next(value: str | None) -> str:
     return v
 
 
-def _same_origin(request: Request) -> bool:
-    origin = request.headers.get("origin")
-    if origin is None:
-        return True  # not a browser form post (browsers always send Origin on POST)
-    o = urlsplit(origin)
-    return o.scheme in ("http", "https") and o.netloc.lower() == request.headers.get("host", "").lower()
-
-
 def _back_to_login(error: str, next_path: str) -> RedirectResponse:
     query = urlencode({"error": error, "next": next_path})
     return RedirectResponse(f"/login?{query}", status_code=status.HTTP_303_SEE_OTHER,
@@ -53,7 +46,7 @@ def _back_to_login(error: str, next_path: str) -> RedirectResponse:
 
 @router.post("/login", include_in_schema=False)
 async def login_form(request: Request, db: DbDep) -> Response:
-    if not _same_origin(request):
+    if not same_origin(request):
         raise HTTPException(status.HTTP_403_FORBIDDEN, "sign-in from another site refused")
     if request.headers.get("content-type", "").split(";")[0].strip().lower() != FORM_TYPE:
         raise HTTPException(status.HTTP_415_UNSUPPORTED_MEDIA_TYPE, f"the sign-in form posts {FORM_TYPE}")
@@ -64,13 +57,13 @@ async def login_form(request: Request, db: DbDep) -> Response:
         fields = parse_qs(body.decode("utf-8"), max_num_fields=8, strict_parsing=False)
     except (UnicodeDecodeError, ValueError):
         raise HTTPException(status.HTTP_400_BAD_REQUEST, "malformed sign-in form") from None
-    email = (fields.get("email") or [""])[0]
-    password = (fields.get("password") or [""])[0]
     next_path = safe_next((fields.get("next") or [""])[0])
-    if not email or not password or len(email) > 254 or len(password) > MAX_PASSWORD_LENGTH:
+    try:  # the JSON sign-in's own model: same field limits
+        body_in = LoginIn(email=(fields.get("email") or [""])[0], password=(fields.get("password") or [""])[0])
+    except ValidationError:
         return _back_to_login("missing", next_path)
     try:
-        user = await check_credentials(request, db, email, password)
+        user = await check_credentials(request, db, body_in.email, body_in.password)
     except HTTPException as exc:
         return _back_to_login("rate" if exc.status_code == status.HTTP_429_TOO_MANY_REQUESTS else "credentials",
                               next_path)

@@ -27,7 +27,7 @@ from fastapi.responses import RedirectResponse, Response
 from starlette.concurrency import run_in_threadpool
 from starlette.websockets import WebSocketDisconnect
 
-from cuffguard.api.security import CurrentUserDep, client_address, require_patient, websocket_user
+from cuffguard.api.security import CurrentUserDep, client_address, require_patient, same_origin, websocket_user
 from cuffguard.store.db import Database
 from cuffguard.viz.source import FrameSource, ReviewSource
 
@@ -119,17 +119,10 @@ async def viz_static(session_id: int, request: Request, user: CurrentUserDep, pa
     return Response(body, status_code=200, headers=headers)
 
 
-def _same_origin(websocket: WebSocket) -> bool:
-    origin = websocket.headers.get("origin")
-    if origin is None:  # not a browser (tests, tools): the cookie check alone applies
-        return True
-    return urllib.parse.urlsplit(origin).netloc == websocket.headers.get("host")
-
-
 @router.websocket("/viz/{session_id}/")
 @router.websocket("/viz/{session_id}")  # the viser client drops the page path's trailing slash
 async def viz_socket(websocket: WebSocket, session_id: int) -> None:
-    if not _same_origin(websocket):
+    if not same_origin(websocket):
         await websocket.close(code=4403)
         return
     user = await websocket_user(websocket)

@@ -128,7 +128,7 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           {model.error.value && <p class="error" role="alert">{model.error.value}</p>}
           <p class="muted small" role="status">Live: {model.status.value}</p>
           <PatientLink sessionId={session.id} />
-          <SoFar id={session.id} />
+          {state !== "created" && <SoFar id={session.id} />}
           <h2 class="card-title">Recent events</h2>
           <ol class="events" aria-label="Recent events">
             {recent.length === 0 && <li class="muted">none yet</li>}
@@ -168,7 +168,7 @@ function SoFar({ id }: { id: number }) {
   return (
     <>
       <h2 class="card-title">Recorded so far</h2>
-      <button type="button" onClick={() => void get()}>Download CSV so far</button>
+      <p><button type="button" onClick={() => void get()}>Download CSV so far</button></p>
       {note.value && <p class="muted small" role="status">{note.value}</p>}
     </>
   );
