@@ -53,3 +53,18 @@ def test_script_patient_is_checked_at_start_up(tmp_path) -> None:
     good = tmp_path / "ok.csv"
     good.write_text("t_s,pe_deg,se_deg,ar_deg\n0,30,45,10\n2,40,60,10\n", encoding="utf-8")
     assert KukaSimConfig(id="k", patient=f"script:{good}").patient.endswith("ok.csv")
+
+
+def test_the_brace_mount_option_reaches_the_simulator_and_the_reported_set_up() -> None:
+    from cuffguard.robotsim.simulator import brace_geometry
+
+    place = PLACEMENTS["mount_searched"]
+    opts = KukaSimConfig(id="k", shoulder_pos=",".join(map(str, place.shoulder_pos)),
+                         shoulder_yaw_deg=place.patient_yaw_deg, mount_rpy_deg=",".join(map(str, place.mount_rpy_deg)),
+                         brace_mount=",".join(map(str, place.brace_mount)))
+    sim = opts.sim_config()
+    assert sim.tool == place.tool() and sim.tool != SimConfig().tool
+    geom = brace_geometry(sim)  # what the adapter's info reports to the server
+    np.testing.assert_allclose(geom.brace_in_flange_rot, sim.tool.brace_in_flange().rotation, atol=1e-12)
+    np.testing.assert_allclose(geom.brace_in_flange_pos, sim.tool.brace_in_flange().translation, atol=1e-12)
+    np.testing.assert_allclose(geom.brace_com_in_sensor, sim.tool.brace_com_in_sensor, atol=1e-12)

@@ -47,9 +47,9 @@ def test_tool_adds_exactly_its_weight_through_the_jacobian(qs: list[float]) -> N
               - pin.computeGeneralizedGravity(bare.model, bare.data, q))
     expected = np.zeros(7)
     flange = pin.SE3(np.eye(3), np.array([0, 0, iiwa.FLANGE_D_M]))
-    for mass, z in ((tool.sensor_mass_kg, 0.5 * tool.sensor_thickness_m),
-                    (tool.brace_mass_kg, tool.sensor_thickness_m + tool.brace_com_in_sensor[2])):
-        fid = with_tool.model.addFrame(pin.Frame(f"p{z}", 7, flange * pin.SE3(np.eye(3), np.array([0, 0, z])),
+    for mass, at in ((tool.sensor_mass_kg, np.array([0, 0, 0.5 * tool.sensor_thickness_m])),
+                     (tool.brace_mass_kg, np.array([0, 0, tool.sensor_thickness_m]) + tool.brace_com_in_sensor)):
+        fid = with_tool.model.addFrame(pin.Frame(f"p{at[2]}", 7, flange * pin.SE3(np.eye(3), at),
                                                  pin.FrameType.OP_FRAME))
         data = with_tool.model.createData()
         jac = pin.computeFrameJacobian(with_tool.model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)

@@ -70,12 +70,22 @@ def test_reach_of_the_named_placements() -> None:
     start_model_q = ra.thorax_angles_to_model_q(cfg.start_angles)  # the simulator starts there: reachable
     cases = {"facing": [start_model_q, np.radians([20.0, 60.0, 0.0])],
              "searched": [start_model_q, np.radians([40.0, 108.0, 48.0]), np.radians([-80.0, 144.0, 5.0]),
-                          np.radians([80.0, 144.0, -38.0])]}
+                          np.radians([80.0, 144.0, -38.0])],
+             "mount_searched": [start_model_q, np.radians([-80.0, 144.0, -38.0]), np.radians([80.0, 144.0, -80.0]),
+                                np.radians([-40.0, 0.0, 90.0])]}
     for name, poses in cases.items():
         r_bp, p_bp, g_b = PLACEMENTS[name].arrays()
-        near = reachability(r_bp, p_bp, cfg.geometry.humerus_m, np.stack(poses), tool=cfg.tool, gravity_base=g_b)
+        tool = PLACEMENTS[name].tool()
+        near = reachability(r_bp, p_bp, cfg.geometry.humerus_m, np.stack(poses), tool=tool, gravity_base=g_b)
         assert near.reachable.all() and set(near.reason) == {""}, name
         assert np.all(near.torque_ratio <= 1.0) and np.all(np.isfinite(near.joints))
+    # the mount_searched wrist meets the trunk when the arm is behind the back, internally rotated
+    r_bp, p_bp, g_b = PLACEMENTS["mount_searched"].arrays()
+    behind = reachability(r_bp, p_bp, cfg.geometry.humerus_m, np.radians([[-80.0, 36.0, -80.0]]),
+                          tool=PLACEMENTS["mount_searched"].tool(), gravity_base=g_b)
+    assert behind.reason == ("collision",)
+    assert reachability(r_bp, p_bp, cfg.geometry.humerus_m, np.radians([[-80.0, 36.0, -80.0]]),
+                        tool=PLACEMENTS["mount_searched"].tool(), gravity_base=g_b, body=False).reachable.all()
     far = np.asarray(cfg.shoulder_pos) + np.array([3.0, 0.0, 0.0])
     away = reachability(cfg.shoulder_rot, far, cfg.geometry.humerus_m, np.stack(cases["facing"]), tool=cfg.tool)
     assert not away.reachable.any() and set(away.reason) == {"ik"} and away.fraction == 0.0

@@ -55,11 +55,13 @@ class KukaSimConfig(AdapterConfig):
     stiffness_trans: float = field(default=300.0, metadata={"help": "translational stiffness [N/m]"})
     stiffness_rot: float = field(default=10.0, metadata={"help": "rotational stiffness [N·m/rad]"})
     shoulder_pos: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.shoulder_pos), metadata={
-        "help": "patient's right GH centre in the robot base, x,y,z [m] (default: the searched placement)"})
+        "help": "patient's right GH centre in the robot base, x,y,z [m] (default: the default placement)"})
     shoulder_yaw_deg: float = field(default=_DEFAULT.patient_yaw_deg, metadata={
         "help": "patient's turn about the vertical from facing the robot [deg]"})
     mount_rpy_deg: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.mount_rpy_deg), metadata={
         "help": "robot base orientation in the room, roll,pitch,yaw [deg] (sets gravity in the base)"})
+    brace_mount: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.brace_mount), metadata={
+        "help": "brace on the flange: approach azimuth,elevation,roll [deg],shift x,y [m] (0,0,0,0,0 = lateral)"})
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -69,13 +71,17 @@ class KukaSimConfig(AdapterConfig):
             script.load_script(self.patient.split(":", 1)[1])  # fail at start-up with the file's problem
         _vector(self.shoulder_pos, 3, "shoulder_pos")
         _vector(self.mount_rpy_deg, 3, "mount_rpy_deg")
+        self.placement().tool()  # a bad brace mount fails here, with the tool's message
+
+    def placement(self) -> Placement:
+        return Placement(_vector(self.shoulder_pos, 3, "shoulder_pos"), self.shoulder_yaw_deg,
+                         _vector(self.mount_rpy_deg, 3, "mount_rpy_deg"), _vector(self.brace_mount, 5, "brace_mount"))
 
     def sim_config(self) -> SimConfig:
-        place = Placement(_vector(self.shoulder_pos, 3, "shoulder_pos"), self.shoulder_yaw_deg,
-                          _vector(self.mount_rpy_deg, 3, "mount_rpy_deg"))
+        place = self.placement()
         rot, pos, gravity = place.arrays()
         k = (self.stiffness_trans,) * 3 + (self.stiffness_rot,) * 3
-        return SimConfig(seed=self.seed, require_heartbeat=self.require_heartbeat, stiffness=k,
+        return SimConfig(seed=self.seed, require_heartbeat=self.require_heartbeat, stiffness=k, tool=place.tool(),
                          shoulder_pos=tuple(pos), shoulder_rot=tuple(map(tuple, rot)), gravity_base=tuple(gravity))
 
 

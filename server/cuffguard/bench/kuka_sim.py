@@ -33,25 +33,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _reach() -> dict:
-    """Fraction of the 125 thesis range-of-motion poses the default set-up reaches (robotsim.reach: closed-form
-    IK over all branches and 5° swivel steps, 5° joint-limit margin, no link through the patient, 100 N)."""
+    """Fraction of the 125 thesis range-of-motion poses the default set-up (placement and brace mount) reaches
+    (robotsim.reach: closed-form IK over all branches and 5° swivel steps, 5° joint-limit margin, no link
+    through the patient's body or arm, 100 N), and of the 48 poses of the wandering bot's box."""
     from collections import Counter
 
     from cuffguard.robotsim.config import DEFAULT_PLACEMENT, PLACEMENTS, SimConfig
-    from cuffguard.robotsim.reach import FORCE_MARGIN_N, reachability, thesis_test_poses
+    from cuffguard.robotsim.reach import FORCE_MARGIN_N, bot_box_poses, reachability, thesis_test_poses
 
     cfg = SimConfig()
-    poses = thesis_test_poses()
+    poses, box = thesis_test_poses(), bot_box_poses()
     rep = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, poses, tool=cfg.tool,
                        gravity_base=cfg.gravity_base)
+    daily = reachability(cfg.shoulder_rot, cfg.shoulder_pos, cfg.geometry.humerus_m, box, tool=cfg.tool,
+                         gravity_base=cfg.gravity_base)
     why = Counter(r for r in rep.reason if r)
-    r_bp, p_bp, g_b = PLACEMENTS["searched"].arrays()
-    searched = reachability(r_bp, p_bp, cfg.geometry.humerus_m, poses, tool=cfg.tool, gravity_base=g_b)
-    return {"reachable_fraction": round(rep.fraction, 4), "reach_poses": len(poses),
-            "reach_force_margin_n": FORCE_MARGIN_N, "reach_placement": DEFAULT_PLACEMENT,
-            "unreachable_ik": why.get("ik", 0), "unreachable_collision": why.get("collision", 0),
-            "unreachable_torque": why.get("torque", 0),
-            "reachable_fraction_searched_placement": round(searched.fraction, 4)}
+    out = {"reachable_fraction": round(rep.fraction, 4), "reach_poses": len(poses),
+           "reach_reachable": int(rep.reachable.sum()), "reach_force_margin_n": FORCE_MARGIN_N,
+           "reach_placement": DEFAULT_PLACEMENT, "unreachable_ik": why.get("ik", 0),
+           "unreachable_collision": why.get("collision", 0), "unreachable_torque": why.get("torque", 0),
+           "reach_bot_box_reachable": int(daily.reachable.sum()), "reach_bot_box_poses": len(box)}
+    for name, place in PLACEMENTS.items():
+        if name == DEFAULT_PLACEMENT:
+            continue
+        r_bp, p_bp, g_b = place.arrays()
+        other = reachability(r_bp, p_bp, cfg.geometry.humerus_m, poses, tool=place.tool(), gravity_base=g_b)
+        out[f"reachable_fraction_{name}_placement"] = round(other.fraction, 4)
+    return out
 
 
 def _sim_speed(sim_s: float, repeats: int) -> dict:

@@ -26,6 +26,9 @@ class Placement:
     shoulder_pos: tuple
     patient_yaw_deg: float = 0.0
     mount_rpy_deg: tuple = (0.0, 0.0, 0.0)
+    #: How the brace sits on the flange: approach azimuth, elevation, roll [deg] and bracket shift x, y [m]
+    #: (:func:`cuffguard.robotsim.iiwa.brace_mount_rotation`); zeros = the lateral mount.
+    brace_mount: tuple = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(R_BP, p_BP [m], gravity in the base [m/s²])."""
@@ -35,6 +38,12 @@ class Placement:
         r_bp, p_bp, g_b = setup(self.shoulder_pos, np.radians(self.patient_yaw_deg) - yaw, roll, pitch)
         return r_bp, p_bp, g_b
 
+    def tool(self, base: iiwa.Tool | None = None) -> iiwa.Tool:
+        """``base`` (default: the default tool) with this placement's brace mount."""
+        from cuffguard.robotsim.placement import tool_of
+
+        return tool_of(np.asarray(self.brace_mount, dtype=float), base)
+
 
 #: The searched placement (``python -m cuffguard.robotsim.placement --seed 1 --maxiter 8``, then a local
 #: differential evolution over the 125 test poses ±0.15 m / ±30° around it; docs/kuka-sim.md): robot
@@ -43,15 +52,28 @@ class Placement:
 SEARCHED_POS = (-0.68, -0.007, 0.603)
 SEARCHED_YAW = -89.409
 SEARCHED_RPY = (138.781, 8.385, 0.0)
+#: The best placement + brace mount found (docs/kuka-sim.md, "Workspace and placement"): differential evolution over
+#: placement and mount (``python -m cuffguard.robotsim.placement --mount --seed 0 --maxiter 40``), then a
+#: compass search on the 125 poses (``--polish``). The brace is held by a 13 cm bracket from a flange beside
+#: the distal upper arm (flange 8 cm up the humerus and 13 cm lateral of the elbow centre, pointing down
+#: and in); the robot hangs from above and behind (base 0.44 m behind, 0.74 m above, 0.25 m lateral of
+#: the GH centre, its z axis 117° from straight up). 102 of 125 (0.816), 47 of the bot's 48.
+MOUNT_SEARCHED_POS = (0.0511, -0.5184, 0.7343)
+MOUNT_SEARCHED_YAW = 98.0205
+MOUNT_SEARCHED_RPY = (118.2687, -19.19, 0.0)
+MOUNT_SEARCHED_BRACE = (-26.1557, 63.2412, 145.248, 0.0822, 0.1032)
 #: Named placements; the default is ``facing``: patient facing an upright robot, GH 0.7 m in front,
 #: 0.55 m to the robot's right, 0.35 m above the mounting plane (49 of the 125 thesis range-of-motion
 #: poses, 47 of 48 poses of the wandering bot's box). ``searched`` was chosen by differential
 #: evolution over GH position, patient yaw and mount roll/pitch for the fraction of the 125 poses the
 #: robot reaches with a 100 N margin (:mod:`cuffguard.robotsim.reach`): 80 of 125 (0.64), but only
 #: 36 of the bot's 48 — so it is not the default; select it with the adapter's options (docs/kuka-sim.md).
+#: ``mount_searched`` (above) reaches more but not the 95 % of issue 12, so the default stays ``facing``.
 PLACEMENTS: dict[str, Placement] = {
     "searched": Placement(shoulder_pos=SEARCHED_POS, patient_yaw_deg=SEARCHED_YAW, mount_rpy_deg=SEARCHED_RPY),
     "facing": Placement(shoulder_pos=(0.70, -0.55, 0.35)),
+    "mount_searched": Placement(shoulder_pos=MOUNT_SEARCHED_POS, patient_yaw_deg=MOUNT_SEARCHED_YAW,
+                                mount_rpy_deg=MOUNT_SEARCHED_RPY, brace_mount=MOUNT_SEARCHED_BRACE),
 }
 DEFAULT_PLACEMENT = "facing"
 

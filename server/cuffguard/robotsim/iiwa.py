@@ -21,8 +21,11 @@ Limits, LBR iiwa 7 R800 datasheet (KUKA, "LBR iiwa" specification): range ±170,
 Tool at the flange (assumptions, all configurable): an F/T sensor with the ATI Gamma's datasheet
 mass 0.255 kg and height 33.3 mm (the thesis does not name its sensor), then the elbow brace. The
 brace frame E sits at the elbow centre, ``brace_offset_m`` beyond the sensor face, with the axes of
-the patient's humerus frame: x along the forearm, y up the humerus towards the shoulder, z lateral;
-the flange approaches from the lateral side, so R_flange→E = R_x(π).
+the patient's humerus frame: x along the forearm, y up the humerus towards the shoulder, z lateral.
+How the brace is mounted on the flange is ``Tool.brace_rot`` (R_flange→E) and ``Tool.brace_shift_m``
+(the elbow centre's offset from the flange axis, a bracket), built with :func:`brace_mount_rotation`;
+the default (:data:`MOUNT`) is ``LATERAL_MOUNT``, the flange approaching from the humerus's lateral
+side (R_x(π)). Other mounts were searched (:mod:`cuffguard.robotsim.placement`, docs/kuka-sim.md).
 
 Joint armature (reflected rotor inertia) is a modelling assumption (not published by KUKA), needed
 for a well-conditioned 1 kHz integration of the light distal joints.
@@ -80,6 +83,43 @@ ARMATURE = np.array([0.4, 0.4, 0.2, 0.2, 0.1, 0.05, 0.05])
 JOINT_FRICTION = 0.5
 
 
+def brace_mount_rotation(azimuth: float, elevation: float, roll: float) -> NDArray[np.float64]:
+    """R_FE (the elbow frame E's axes in the flange frame) of a flange that sits in the direction
+    u = (cos el·sin az, sin el, cos el·cos az) from the elbow centre (E axes: x along the forearm, y up
+    the humerus, z lateral) with its z axis pointing back along −u, turned by ``roll`` about that axis
+    [rad]. (0, 0, 0) is the lateral mount R_x(π); elevation −π/2 puts the flange below the elbow on the
+    humerus's long axis, where the humerus's axial rotation is joint 7's."""
+    ca, sa, ce, se, cr, sr = (np.cos(azimuth), np.sin(azimuth), np.cos(elevation), np.sin(elevation),
+                              np.cos(roll), np.sin(roll))
+    ry = np.array([[ca, 0.0, sa], [0.0, 1.0, 0.0], [-sa, 0.0, ca]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, ce, se], [0.0, -se, ce]])  # R_x(−elevation)
+    rz = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
+    return (ry @ rx @ np.diag([1.0, -1.0, -1.0]) @ rz).T
+
+
+def _rotation_tuple(r: NDArray) -> tuple:
+    return tuple(tuple(float(v) for v in row) for row in r)
+
+
+#: R_flange→E of a flange approaching the elbow from the humerus's lateral side (E's z = −flange z).
+LATERAL_MOUNT = ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, -1.0))
+#: The default brace mount: approach azimuth, elevation, roll [deg] and bracket shift x, y [m].
+MOUNT = (0.0, 0.0, 0.0, 0.0, 0.0)
+MOUNT_ROT = _rotation_tuple(brace_mount_rotation(*np.radians(MOUNT[:3])))
+MOUNT_SHIFT_M = (MOUNT[3], MOUNT[4])
+MAX_SHIFT_M = 0.2  # a longer bracket would be a different tool
+
+
+def _check_rotation(name: str, value: object) -> None:
+    try:
+        r = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"Tool.{name} must be a 3×3 rotation matrix, got {value!r}") from None
+    if (r.shape != (3, 3) or not np.all(np.isfinite(r)) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6)
+            or np.linalg.det(r) < 0):
+        raise ValueError(f"Tool.{name} must be a 3×3 rotation matrix, got {value!r}")
+
+
 @dataclass(frozen=True)
 class Tool:
     """What hangs on the flange: F/T sensor, then the elbow brace (SI units)."""
@@ -89,6 +129,9 @@ class Tool:
     brace_mass_kg: float = field(default=0.6, metadata={"help": "elbow brace mass [kg]"})
     brace_thickness_m: float = field(default=0.03, metadata={"help": "brace plate + padding [m]"})
     elbow_half_width_m: float = field(default=0.045, metadata={"help": "skin to elbow centre [m]"})
+    brace_rot: tuple = field(default=MOUNT_ROT, metadata={"help": "brace/elbow frame E's axes in the flange frame"})
+    brace_shift_m: tuple = field(default=MOUNT_SHIFT_M, metadata={
+        "help": "elbow centre's offset from the flange axis, flange x, y [m] (a bracket)"})
 
     def __post_init__(self) -> None:
         for name in ("sensor_mass_kg", "sensor_thickness_m", "brace_mass_kg", "brace_thickness_m",
@@ -96,6 +139,11 @@ class Tool:
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0.0:
                 raise ValueError(f"Tool.{name} must be finite and >= 0, got {value!r}")
+        _check_rotation("brace_rot", self.brace_rot)
+        shift = np.asarray(self.brace_shift_m, dtype=float)
+        if shift.shape != (2,) or not np.all(np.isfinite(shift)) or np.linalg.norm(shift) > MAX_SHIFT_M:
+            raise ValueError(f"Tool.brace_shift_m must be 2 finite numbers within {MAX_SHIFT_M} m, "
+                             f"got {self.brace_shift_m!r}")
 
     @property
     def brace_offset_m(self) -> float:
@@ -104,16 +152,18 @@ class Tool:
 
     @property
     def brace_com_in_sensor(self) -> NDArray[np.float64]:
-        """Brace CoM in the sensor frame [m]: assumed in the middle of the plate."""
-        return np.array([0.0, 0.0, 0.5 * self.brace_thickness_m])
+        """Brace CoM in the sensor frame [m]: assumed in the middle of the plate, half way along a bracket."""
+        sx, sy = self.brace_shift_m
+        return np.array([0.5 * sx, 0.5 * sy, 0.5 * self.brace_thickness_m])
 
     def sensor_in_flange(self) -> pin.SE3:
         return pin.SE3(np.eye(3), np.array([0.0, 0.0, self.sensor_thickness_m]))
 
     def brace_in_flange(self) -> pin.SE3:
         """Brace frame E (humerus axes at the elbow centre) in the flange frame."""
-        rot = np.diag([1.0, -1.0, -1.0])
-        return pin.SE3(rot, np.array([0.0, 0.0, self.sensor_thickness_m + self.brace_offset_m]))
+        sx, sy = self.brace_shift_m
+        return pin.SE3(np.asarray(self.brace_rot, dtype=float),
+                       np.array([sx, sy, self.sensor_thickness_m + self.brace_offset_m]))
 
 
 @dataclass

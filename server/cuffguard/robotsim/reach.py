@@ -7,8 +7,10 @@ that pose (position error ≤ 2 mm, orientation ≤ 1°, checked with pinocchio)
 inside its limit, and the robot can hold the arm there against the patient: the gravity torques of
 robot and tool plus Jᵀ·F for a force of ``force_margin_n`` (default 100 N, about the virtual
 patient's strongest pull, 35 N·m at a 0.28 m upper arm, with margin) along ±x, ±y, ±z of the base
-stay within the iiwa's joint torque limits, and (``body=True``) neither the base column nor the arm's
-links pass through the patient's trunk or head (boxes, :data:`BODY_BOXES_P`). The IK is the iiwa's closed form
+stay within the iiwa's joint torque limits, and (``body=True``) neither the base column nor the robot's
+links, wrist and flange pass through the patient's trunk or head (boxes, :data:`BODY_BOXES_P`) or the
+patient's own upper arm and forearm + hand (capsules; the brace between flange and elbow holds the arm
+by design and is not checked). The IK is the iiwa's closed form
 (:mod:`cuffguard.robotsim.ik_srs`): every configuration branch over a grid of elbow swivel angles
 (the 7th DOF; default 5° steps), so a pose is not called unreachable because a local solver gave
 up; of the candidates inside the limit margin the ``max_checks`` with the widest margin are checked
@@ -41,6 +43,15 @@ def thesis_test_poses(per_axis: int = 5) -> NDArray[np.float64]:
     return np.array(list(itertools.product(*axes)))
 
 
+def bot_box_poses(per_axis: tuple[int, int, int] = (4, 4, 3)) -> NDArray[np.float64]:
+    """(48, 3) model coordinates [rad] spanning the wandering bot's box (:data:`robotsim.bot.DEFAULT_BOX`),
+    corners included: the poses an everyday robot session visits."""
+    from cuffguard.robotsim.bot import DEFAULT_BOX
+
+    axes = [np.linspace(lo, hi, n) for (lo, hi), n in zip(DEFAULT_BOX, per_axis, strict=True)]
+    return np.array(list(itertools.product(*axes)))
+
+
 @dataclass(frozen=True)
 class ReachReport:
     reachable: NDArray[np.bool_]  # (N,)
@@ -65,23 +76,83 @@ def _load_ratio(robot: iiwa.IiwaModel, q: NDArray, force_n: float) -> float:
 #: The patient's body as boxes in P [m] (right arm; x anterior, y up, z right-lateral; GH at 0):
 #: trunk from 5 cm medial of GH to the other shoulder, and the head. Assumed adult proportions.
 BODY_BOXES_P = (((-0.12, 0.12), (-0.60, 0.05), (-0.42, -0.05)), ((-0.12, 0.12), (0.05, 0.35), (-0.30, -0.12)))
-LINK_RADIUS_M = 0.07  # iiwa link radius + clearance
+LINK_RADIUS_M = 0.07  # iiwa link radius + clearance (base column and the links up to the wrist centre)
+WRIST_RADIUS_M = 0.05  # joint 7 housing and flange (wrist centre → flange)
+#: The patient's own arm as capsules (assumed adult radii [m]): the upper arm GH → elbow, and the forearm
+#: plus hand from the elbow along the forearm (elbow flexed 90°, E's x axis).
+UPPER_ARM_RADIUS_M, FOREARM_RADIUS_M = 0.045, 0.04
+FOREARM_HAND_M = 0.2689 + 0.0862  # De Leva's mean male forearm + hand (robotsim.patient defaults)
+_FLANGE_IN_7 = np.eye(4)
+_FLANGE_IN_7[2, 3] = iiwa.FLANGE_D_M
 
 
-def collides(q: NDArray, shoulder_rot: NDArray, shoulder_pos: NDArray) -> NDArray[np.bool_]:
-    """(K, 7) joints → whether the base column or the upper/lower arm links come within
-    ``LINK_RADIUS_M`` of the patient's body boxes (points every 5 cm along base→S→E→W)."""
-    _, _, _, origins = ik_batch.forward(q, np.eye(4))
-    chain = np.concatenate([np.zeros((len(q), 1, 3)), origins[:, [1, 3, 5]]], axis=1)  # base, S, E, W
-    s = np.linspace(0.0, 1.0, 9)[None, None, :, None]
+def robot_points(q: NDArray) -> tuple[NDArray, NDArray]:
+    """(K, 7) joints → points (K, 33, 3) every ≤ 5 cm along base → S → E → W → flange and their radii (33,)."""
+    _, flange, _, origins = ik_batch.forward(q, _FLANGE_IN_7)
+    chain = np.concatenate([np.zeros((len(q), 1, 3)), origins[:, [1, 3, 5]], flange[:, None]], axis=1)
+    s = np.linspace(0.0, 1.0, 9)[None, None, :-1, None]
     pts = (chain[:, :-1, None] * (1 - s) + chain[:, 1:, None] * s).reshape(len(q), -1, 3)
+    pts = np.concatenate([pts, flange[:, None]], axis=1)
+    radius = np.full(pts.shape[1], LINK_RADIUS_M)
+    radius[-9:] = WRIST_RADIUS_M
+    return pts, radius
+
+
+def _body_hit(pts: NDArray, radius: NDArray, shoulder_rot: NDArray, shoulder_pos: NDArray) -> NDArray[np.bool_]:
     pts_p = (pts - shoulder_pos) @ shoulder_rot  # into P
-    hit = np.zeros(len(q), dtype=bool)
+    hit = np.zeros(len(pts), dtype=bool)
     for box in BODY_BOXES_P:
         lo, hi = np.array(box).T
         gap = np.maximum(np.maximum(lo - pts_p, pts_p - hi), 0.0)
-        hit |= np.any(np.linalg.norm(gap, axis=2) < LINK_RADIUS_M, axis=1)
+        hit |= np.any(np.linalg.norm(gap, axis=2) < radius, axis=1)
     return hit
+
+
+def _segment_distance(pts: NDArray, a: NDArray, b: NDArray) -> NDArray:
+    """Distances (K, M) of points (K, M, 3) from segments a → b, each (K, 3) or (3,)."""
+    a, b = np.broadcast_to(a, (len(pts), 3))[:, None], np.broadcast_to(b, (len(pts), 3))[:, None]
+    ab = b - a
+    t = np.clip(np.sum((pts - a) * ab, axis=2) / np.sum(ab * ab, axis=2), 0.0, 1.0)
+    return np.linalg.norm(pts - a - t[..., None] * ab, axis=-1)
+
+
+def _arm_hit(pts: NDArray, radius: NDArray, shoulder_pos: NDArray, elbow: NDArray, forearm_dir: NDArray,
+             forearm_m: float) -> NDArray[np.bool_]:
+    upper = _segment_distance(pts, shoulder_pos, elbow) < radius + UPPER_ARM_RADIUS_M
+    fore = _segment_distance(pts, elbow, elbow + forearm_m * forearm_dir) < radius + FOREARM_RADIUS_M
+    return np.any(upper | fore, axis=1)
+
+
+def collides(q: NDArray, shoulder_rot: NDArray, shoulder_pos: NDArray) -> NDArray[np.bool_]:
+    """(K, 7) joints → whether the robot (base column, links, wrist and flange; :func:`robot_points`)
+    comes within its radius of the patient's body boxes."""
+    pts, radius = robot_points(q)
+    return _body_hit(pts, radius, np.asarray(shoulder_rot, float), np.asarray(shoulder_pos, float))
+
+
+def arm_collides(q: NDArray, shoulder_pos: NDArray, elbow: NDArray, forearm_dir: NDArray,
+                 forearm_m: float = FOREARM_HAND_M) -> NDArray[np.bool_]:
+    """(K, 7) joints → whether the robot's points pass through the patient's upper-arm or forearm capsule
+    (base frame [m]; ``elbow``, ``forearm_dir`` (3,) or one per row (K, 3)). The brace itself, between
+    flange and elbow, is not checked: it holds the arm by design."""
+    pts, radius = robot_points(q)
+    return _arm_hit(pts, radius, np.asarray(shoulder_pos, float), np.asarray(elbow, float),
+                    np.asarray(forearm_dir, float), forearm_m)
+
+
+def _first_clear(cand: NDArray, order: NDArray, n: int, r_bp: NDArray, p_bp: NDArray, elbow: NDArray,
+                 forearm_dir: NDArray, chunk: int = 24) -> NDArray:
+    """The first ``n`` of ``cand[order]`` (K, 7) that touch neither body nor arm — checked a chunk at a time,
+    because most candidates are clear and the check is the costly part of a search."""
+    chosen: list[NDArray] = []
+    for start in range(0, len(order), chunk):
+        q = cand[order[start:start + chunk]]
+        pts, radius = robot_points(q)
+        hit = _body_hit(pts, radius, r_bp, p_bp) | _arm_hit(pts, radius, p_bp, elbow, forearm_dir, FOREARM_HAND_M)
+        chosen.extend(q[~hit])
+        if len(chosen) >= n:
+            break
+    return np.array(chosen[:n]).reshape(-1, iiwa.N_JOINTS)
 
 
 def brace_targets(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: float,
@@ -116,15 +187,16 @@ def reachability(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: fl
     for i in range(n):
         target = pin.SE3(rots[i], pos[i])
         best, best_ratio = None, np.inf
-        inside = cand[i, margin[i] >= LIMIT_MARGIN_RAD]
-        if body and len(inside):
-            clear = ~collides(inside, r_bp, p_bp)
-            if not clear.any():
+        order = np.argsort(-margin[i], kind="stable")
+        order = order[margin[i][order] >= LIMIT_MARGIN_RAD]  # widest joint-limit margin first
+        if body:
+            inside = _first_clear(cand[i], order, max_checks, r_bp, p_bp, pos[i], rots[i][:, 0])
+            if len(order) and not len(inside):
                 why.append("collision")
                 continue
-            inside = inside[clear]
-        order = np.argsort(-np.min(iiwa.Q_LIMIT - np.abs(inside), axis=1))
-        for q in inside[order[:max_checks]]:
+        else:
+            inside = cand[i, order[:max_checks]]
+        for q in inside:
             err = pin.log6(iiwa.frame_pose(robot, q, robot.brace).actInv(target)).vector
             if (np.linalg.norm(err[:3]) > POS_TOL_M or np.linalg.norm(err[3:]) > ROT_TOL_RAD
                     or iiwa.limit_margin(q)[0] < LIMIT_MARGIN_RAD):
@@ -141,4 +213,5 @@ def reachability(shoulder_rot: ArrayLike, shoulder_pos: ArrayLike, humerus_m: fl
     return ReachReport(ok, tuple(why), joints, ratio)
 
 
-__all__ = ["FORCE_MARGIN_N", "ReachReport", "brace_targets", "reachability", "thesis_test_poses"]
+__all__ = ["FORCE_MARGIN_N", "ReachReport", "arm_collides", "bot_box_poses", "brace_targets", "collides",
+           "reachability", "thesis_test_poses"]

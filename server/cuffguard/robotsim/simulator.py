@@ -30,7 +30,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from cuffguard.biomech import robot_angles as ra
-from cuffguard.robotsim import iiwa, ik_batch
+from cuffguard.robotsim import iiwa, ik_batch, ik_srs
 from cuffguard.robotsim.config import Coupling, SimConfig, brace_geometry
 from cuffguard.robotsim.impedance import SetpointTracker, check_gains, impedance_torque, null_projector
 from cuffguard.robotsim.patient import IntentSource, Muscles, build_arm
@@ -79,12 +79,23 @@ def _pose7(pose: pin.SE3) -> NDArray:
 
 def _start_ik(robot: iiwa.IiwaModel, tool: iiwa.Tool, target: pin.SE3) -> tuple[NDArray, float]:
     """Start configuration: the multi-start IK of :mod:`ik_batch` (widest joint-limit margin among the
-    converged starts), polished by :func:`iiwa.solve_ik`. Returns (q, pose error norm)."""
+    converged starts), polished by :func:`iiwa.solve_ik`; if that misses (brace mounts the fixed starts do
+    not suit), the closed-form solution (:mod:`ik_srs`) ≥ 10° inside the limits nearest mid-range
+    (Σ (q/q_max)², so no joint starts near a limit it would drift into). Returns (q, pose error norm)."""
     qs, pos_err, rot_err = ik_batch.solve(target.rotation[None], target.translation[None], tool, n_seeds=16)
     good = (pos_err[0] < 1e-3) & (rot_err[0] < 1e-3)
     margins = np.min(iiwa.Q_LIMIT - np.abs(qs[0]), axis=1)
     k = int(np.argmax(np.where(good, margins, -np.inf))) if good.any() else int(np.argmin(pos_err[0] + rot_err[0]))
-    return iiwa.solve_ik(robot, target, qs[0, k])
+    q, err = iiwa.solve_ik(robot, target, qs[0, k])
+    if err <= 1e-3:
+        return q, err
+    cand = ik_srs.brace_ik(target.rotation[None], target.translation[None], tool, 72)[0]
+    spread = np.nan_to_num(np.sum((cand / iiwa.Q_LIMIT) ** 2, axis=1), nan=np.inf)
+    inside = np.all(np.abs(cand) < iiwa.Q_LIMIT - np.radians(10.0), axis=1)
+    if not inside.any():
+        return q, err
+    q2, err2 = iiwa.solve_ik(robot, target, cand[int(np.argmin(np.where(inside, spread, np.inf)))])
+    return (q2, err2) if err2 <= max(err, 1e-6) else (q, err)
 
 
 class Simulator:
