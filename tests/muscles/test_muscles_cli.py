@@ -43,3 +43,14 @@ def test_build_table_needs_a_model(capsys, tmp_path) -> None:
     pytest.importorskip("opensim", reason="build-table needs the optional opensim extra")
     assert main(["muscles", "build-table", "--osim", str(tmp_path / "none.osim"), "--out", str(tmp_path / "t")]) == 2
     assert "no such model" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("qp", ["daqp", "osqp"])
+def test_bench_muscles_reports_the_keys_the_issue_checks(capsys, qp) -> None:
+    # Speed is not asserted (the benchmark's job); the keys, the solver and the failure count are.
+    code, out = _json(capsys, ["bench", "muscles", "--steps", "20", "--opensim-poses", "0", "--qp", qp, "--json"])
+    assert code == 0
+    for key in ("step_us_median", "step_us_p99", "step_cpu_us_median", "step_cpu_us_p99", "load_avg_1min"):
+        assert out[key] > 0
+    assert out["qp_solver"] == qp and out["failed_steps"] == 0 and out["steps"] == 20
+    assert out["stability"] and out["passive"] and out["cone"] == "mid"

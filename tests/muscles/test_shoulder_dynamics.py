@@ -68,3 +68,34 @@ def test_vectorised_static_loads_match_rnea(arm) -> None:
     for q, t, f in zip(poses, tau, f0, strict=True):
         want_t, want_f = arm.torques_and_reaction(q)
         assert np.allclose(t, want_t, atol=1e-9) and np.allclose(f, want_f, atol=1e-9)
+
+
+VEC = st.tuples(*[st.floats(-1.0, 1.0)] * 3)
+
+
+@given(q=st.tuples(st.floats(-3.0, 3.0), st.floats(-1.0, 3.0), st.floats(-3.0, 3.0)), qd=VEC, qdd=VEC,
+       w=st.tuples(*[st.floats(-40, 40)] * 6), brace=st.booleans())
+@settings(max_examples=40, deadline=None)
+def test_closed_form_dynamics_equal_pinocchio(table, q, qd, qdd, w, brace) -> None:
+    """The 1 kHz step's plain-float Newton–Euler equals pinocchio's RNEA + brace wrench, with speeds
+    (up to 6 rad/s) and accelerations (up to 60 rad/s²) that exercise the gyroscopic and Coriolis terms."""
+    arm = ShoulderArm(table, brace_mass_kg=1.2 if brace else 0.0,
+                      brace_com_humerus_m=[0.01, -0.25, 0.02] if brace else None)
+    qd, qdd = 6.0 * np.array(qd), 60.0 * np.array(qdd)
+    for wrench in (None, np.array(w)):
+        want_t, want_f = arm.torques_and_reaction(q, qd, qdd, wrench)
+        got_t, got_f = arm.fast_torques_and_reaction(q, qd, qdd, wrench)
+        np.testing.assert_allclose(got_t, want_t, atol=1e-9)
+        np.testing.assert_allclose(got_f, want_f, atol=1e-9)
+    np.testing.assert_allclose(arm.fast_torques_and_reaction(q)[0], arm.torques(q), atol=1e-12)
+
+
+def test_closed_form_dynamics_reject_bad_input(arm) -> None:
+    for bad in ([0, 0], [0, np.nan, 0], [[0], [0], [0]], "abc"):
+        with pytest.raises(ValueError):
+            arm.loads(bad)
+    with pytest.raises(ValueError):
+        arm.loads([0, 0, 0], qd=[0, np.inf, 0])
+    for bad_w in ([1, 2, 3], [0, 0, 0, 0, 0, np.nan], "abcdef"):
+        with pytest.raises(ValueError):
+            arm.loads([0, 0, 0], wrench_brace=bad_w)

@@ -1,7 +1,9 @@
 """``cuffguard bench muscles``: one full muscle-level step over a moving trajectory.
 
-A step = geometry interpolation + pinocchio inverse dynamics (with a brace wrench) + RMR with the
-stability cone and activation-dynamics bounds + Peternel fatigue update of every muscle. When
+A step = geometry interpolation + the arm's inverse dynamics (with a brace wrench) + RMR with the
+stability cone and activation-dynamics bounds + Peternel fatigue update of every muscle. ``--qp``
+chooses the QP solver of the step (default: the real-time DAQP path; "osqp": the ADMM reference
+path with pinocchio and the unfused inputs, for before/after comparisons). When
 OpenSim and the reference model are available, OpenSim's own length + moment-arm evaluation is
 timed in the same run for the ratio.
 """
@@ -22,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=3000, help="timed steps at 1 kHz (default 3000)")
     parser.add_argument("--opensim-poses", type=int, default=200, help="poses timed in OpenSim (0: skip)")
     parser.add_argument("--no-stability", action="store_true", help="switch the glenohumeral stability cone off")
+    parser.add_argument("--qp", choices=("daqp", "osqp"), default="daqp",
+                        help="QP solver of the step (default daqp, the real-time path; osqp: the reference path)")
 
 
 def trajectory(steps: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -40,13 +44,18 @@ def trajectory(steps: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 def run(args: argparse.Namespace) -> dict:
+    from cuffguard.biomech.shoulder_dynamics import ShoulderArm
     from cuffguard.fatigue.peternel import PeternelParams, step
-    from cuffguard.modeltools.defaults import load_default_solver, reference_model_path
-    from cuffguard.muscles.rmr import RMROptions
+    from cuffguard.modeltools.defaults import reference_model_path
+    from cuffguard.modeltools.table_io import load_table
+    from cuffguard.muscles.geometry import MuscleGeometry
+    from cuffguard.muscles.rmr import RMROptions, RMRSolver
 
     if args.steps < 10:
         raise ValueError("--steps must be at least 10")
-    solver = load_default_solver(RMROptions(stability=not args.no_stability))
+    table = load_table()
+    qp = getattr(args, "qp", "daqp")
+    solver = RMRSolver(MuscleGeometry(table), ShoulderArm(table), RMROptions(stability=not args.no_stability), qp=qp)
     params = PeternelParams.from_max_force(solver.geometry.f_max_n)
     dt = 1e-3
     warm = 200
@@ -76,8 +85,10 @@ def run(args: argparse.Namespace) -> dict:
         "step_cpu_us_median": round(float(np.median(cpu)), 1),
         "step_cpu_us_p99": round(float(np.percentile(cpu, 99)), 1),
         "steps": args.steps,
-        "osqp_iterations_median": float(np.median(iters)),
-        "osqp_iterations_p99": float(np.percentile(iters, 99)),
+        "qp_solver": qp,
+        # DAQP: active-set changes; osqp: ADMM iterations (not comparable between the two).
+        "qp_iterations_median": float(np.median(iters)),
+        "qp_iterations_p99": float(np.percentile(iters, 99)),
         "load_avg_1min": round(os.getloadavg()[0], 2),
         "failed_steps": failed,
         "max_reserve_nm": round(reserve_max, 4),

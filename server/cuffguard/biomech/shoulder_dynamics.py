@@ -15,6 +15,7 @@ what the robot applies to the arm at the elbow brace (ground frame; moment about
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -37,6 +38,85 @@ def _vec3(x: ArrayLike | None, name: str) -> Array:
 def _cross(a: Array, b: Array) -> Array:
     """3-vector cross product (np.cross costs tens of µs on 3-vectors)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _floats3(x: Any, name: str) -> tuple[float, float, float]:
+    """Three finite numbers as plain floats (the closed-form path's input check)."""
+    try:
+        a, b, c = x.tolist() if isinstance(x, np.ndarray) else x
+        ok = math.isfinite(a * a + b * b + c * c)  # one check: inf and nan propagate
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be 3 finite numbers, got {x!r}")
+    return float(a), float(b), float(c)
+
+
+def _floats6(x: Any) -> tuple[float, float, float, float, float, float]:
+    try:
+        a, b, c, d, e, f = x.tolist() if isinstance(x, np.ndarray) else x
+        ok = math.isfinite(a * a + b * b + c * c + d * d + e * e + f * f)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise ValueError(f"wrench_brace must be 6 finite numbers (fx, fy, fz, tx, ty, tz), got {x!r}")
+    return float(a), float(b), float(c), float(d), float(e), float(f)
+
+
+# Plain-float 3-vectors and row-major 3×3 matrices as flat tuples, unrolled: at this size the
+# interpreter's cost is per name lookup and call, so locals beat both numpy and nested lists.
+V3 = tuple[float, float, float]
+M3 = tuple[float, float, float, float, float, float, float, float, float]
+
+
+def _rot(k: tuple[M3, M3, M3], angle: float) -> M3:
+    """B·R(a, θ) = B + sin θ·B·K + (1 − cos θ)·B·K² (Rodrigues), from (B, B·K, B·K²) of the unit axis."""
+    s, c = math.sin(angle), 1.0 - math.cos(angle)
+    (b0, b1, b2, b3, b4, b5, b6, b7, b8), (k0, k1, k2, k3, k4, k5, k6, k7, k8), \
+        (q0, q1, q2, q3, q4, q5, q6, q7, q8) = k
+    return (b0 + s * k0 + c * q0, b1 + s * k1 + c * q1, b2 + s * k2 + c * q2,
+            b3 + s * k3 + c * q3, b4 + s * k4 + c * q4, b5 + s * k5 + c * q5,
+            b6 + s * k6 + c * q6, b7 + s * k7 + c * q7, b8 + s * k8 + c * q8)
+
+
+def _mm(a: M3, b: M3) -> M3:
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8 = b
+    return (a0 * b0 + a1 * b3 + a2 * b6, a0 * b1 + a1 * b4 + a2 * b7, a0 * b2 + a1 * b5 + a2 * b8,
+            a3 * b0 + a4 * b3 + a5 * b6, a3 * b1 + a4 * b4 + a5 * b7, a3 * b2 + a4 * b5 + a5 * b8,
+            a6 * b0 + a7 * b3 + a8 * b6, a6 * b1 + a7 * b4 + a8 * b7, a6 * b2 + a7 * b5 + a8 * b8)
+
+
+def _mv(a: M3, v: V3) -> V3:
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    x, y, z = v
+    return (a0 * x + a1 * y + a2 * z, a3 * x + a4 * y + a5 * z, a6 * x + a7 * y + a8 * z)
+
+
+def _mv2(a: M3, u: V3, v: V3) -> tuple[V3, V3]:
+    """(a·u, a·v) with one unpacking of a."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    x, y, z = u
+    p, q, r = v
+    return ((a0 * x + a1 * y + a2 * z, a3 * x + a4 * y + a5 * z, a6 * x + a7 * y + a8 * z),
+            (a0 * p + a1 * q + a2 * r, a3 * p + a4 * q + a5 * r, a6 * p + a7 * q + a8 * r))
+
+
+def _mtv3(a: M3, u: V3, v: V3, w: V3) -> tuple[V3, V3, V3]:
+    """(aᵀ·u, aᵀ·v, aᵀ·w) with one unpacking of a."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = a
+    x, y, z = u
+    p, q, r = v
+    f, g, h = w
+    return ((a0 * x + a3 * y + a6 * z, a1 * x + a4 * y + a7 * z, a2 * x + a5 * y + a8 * z),
+            (a0 * p + a3 * q + a6 * r, a1 * p + a4 * q + a7 * r, a2 * p + a5 * q + a8 * r),
+            (a0 * f + a3 * g + a6 * h, a1 * f + a4 * g + a7 * h, a2 * f + a5 * g + a8 * h))
+
+
+def _xp(a: V3, b: V3) -> V3:
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0)
 
 
 def _rodrigues(axis: Array, angles: Array) -> Array:
@@ -78,6 +158,7 @@ class ShoulderArm:
         self._gravity = np.asarray(joint.gravity_m_s2, dtype=float)
         self._com_humerus = np.array(inertia.lever)
         self._zero = np.zeros(3)
+        self._init_closed_form(np.array(inertia.inertia))
 
     def torques_and_reaction(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None,
                              wrench_brace: ArrayLike | None = None) -> tuple[Array, Array]:
@@ -101,6 +182,79 @@ class ShoulderArm:
         moment = w[3:] + _cross(r3 @ self.elbow_humerus_m, w[:3])
         axes_world = np.stack([r1 @ self._axes[0], r2 @ self._axes[1], r3 @ self._axes[2]])
         return tau - axes_world @ moment, reaction - w[:3]
+
+    def _init_closed_form(self, inertia_com: Array) -> None:
+        """Plain-float constants of :meth:`fast_torques_and_reaction` (flat tuples, see ``_mm``)."""
+        c = self._com_humerus
+        # Inertia about the joint centre, humerus frame (parallel-axis theorem): I_O = I_c + m(|c|²E − c cᵀ).
+        i_o = inertia_com + self.mass_kg * (float(c @ c) * np.eye(3) - np.outer(c, c))
+
+        def flat(x: ArrayLike) -> tuple:
+            return tuple(float(v) for v in np.asarray(x, dtype=float).ravel())
+
+        self._cf_io = flat(i_o)
+        self._cf_axes = [flat(a) for a in self._axes]
+        ks = []
+        for j, a in enumerate(self._axes):
+            k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+            b = self._parent_rotation if j == 0 else np.eye(3)  # joint 1's rotation comes after R_p
+            ks.append((flat(b), flat(b @ k), flat(b @ k @ k)))
+        self._cf_k = ks
+        self._cf_c, self._cf_g, self._cf_e = flat(c), flat(self._gravity), flat(self.elbow_humerus_m)
+        self._cf_w1 = flat(self._parent_rotation @ self._axes[0])
+        self._cf_mc = flat(self.mass_kg * c)
+
+    def fast_torques_and_reaction(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None,
+                                  wrench_brace: ArrayLike | None = None) -> tuple[Array, Array]:
+        """:meth:`torques_and_reaction` in closed form on plain floats (the same numbers to rounding,
+        checked against pinocchio in tests/muscles/test_shoulder_dynamics.py); see :meth:`loads`."""
+        z = self.loads(q, qd, qdd, wrench_brace)
+        return np.array(z[:3]), np.array(z[3:])
+
+    def loads(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None,
+              wrench_brace: ArrayLike | None = None) -> list[float]:
+        """[τ (3) N·m, F_0 (3) N] as plain floats: the 1 kHz step's inverse dynamics.
+
+        One rigid body on three revolute axes through the joint centre O (Newton–Euler about a fixed
+        point, e.g. Featherstone 2008, Rigid Body Dynamics Algorithms, ch. 2): with world axes ω_k
+        (ω_1 = R_p·a_1, ω_2 = R_1·a_2, ω_3 = R_2·a_3; R_k the rotation after joint k), angular
+        velocity Ω = Σ ω_k·q̇_k and acceleration Ω̇ = Σ ω_k·q̈_k + (ω_1q̇_1) × (ω_2q̇_2) + (ω_1q̇_1 + ω_2q̇_2) × (ω_3q̇_3),
+        the moment about O the joints must supply is M = I_O·Ω̇ + Ω × I_O·Ω − r_c × m·g − M_ext and
+        τ_k = ω_k·M; the joint force F_0 = m·(Ω̇ × r_c + Ω × (Ω × r_c)) − m·g − F_ext (evaluated in the
+        humerus frame, where I_O and r_c are constant). M_ext = t + r_e × f for the brace wrench
+        (f, t) at the elbow centre r_e.
+        """
+        q0, q1, q2 = _floats3(q, "q")
+        v0, v1, v2 = (0.0, 0.0, 0.0) if qd is None else _floats3(qd, "qd")
+        u0, u1, u2 = (0.0, 0.0, 0.0) if qdd is None else _floats3(qdd, "qdd")
+        k = self._cf_k
+        r1 = _rot(k[0], q0)  # R_p·R(a_1, q_1)
+        r2 = _mm(r1, _rot(k[1], q1))
+        r3 = _mm(r2, _rot(k[2], q2))
+        w1, w2, w3 = self._cf_w1, _mv(r1, self._cf_axes[1]), _mv(r2, self._cf_axes[2])
+        # Ω and Ω̇ (world); the joint force's Ω̇ × r_c + Ω × (Ω × r_c) and I_O·… are formed in the
+        # humerus frame, where r_c and I_O are constant.
+        p1 = (w1[0] * v0, w1[1] * v0, w1[2] * v0)
+        p12 = (p1[0] + w2[0] * v1, p1[1] + w2[1] * v1, p1[2] + w2[2] * v1)
+        p3 = (w3[0] * v2, w3[1] * v2, w3[2] * v2)
+        om = (p12[0] + p3[0], p12[1] + p3[1], p12[2] + p3[2])
+        b12, b3 = _xp(p1, (w2[0] * v1, w2[1] * v1, w2[2] * v1)), _xp(p12, p3)
+        al = (w1[0] * u0 + w2[0] * u1 + w3[0] * u2 + b12[0] + b3[0],
+              w1[1] * u0 + w2[1] * u1 + w3[1] * u2 + b12[1] + b3[1],
+              w1[2] * u0 + w2[2] * u1 + w3[2] * u2 + b12[2] + b3[2])
+        ob, ab, gb = _mtv3(r3, om, al, self._cf_g)
+        c, m = self._cf_c, self.mass_kg
+        iw, ia = _mv2(self._cf_io, ob, ab)
+        gyro, grav = _xp(ob, iw), _xp(self._cf_mc, gb)  # r_c × m·g = (m·r_c) × g
+        acc, cen = _xp(ab, c), _xp(ob, _xp(ob, c))
+        mw, fw = _mv2(r3, (ia[0] + gyro[0] - grav[0], ia[1] + gyro[1] - grav[1], ia[2] + gyro[2] - grav[2]),
+                      (m * (acc[0] + cen[0] - gb[0]), m * (acc[1] + cen[1] - gb[1]), m * (acc[2] + cen[2] - gb[2])))
+        if wrench_brace is not None:
+            fx, fy, fz, tx, ty, tz = _floats6(wrench_brace)
+            mc = _xp(_mv(r3, self._cf_e), (fx, fy, fz))
+            mw = (mw[0] - tx - mc[0], mw[1] - ty - mc[1], mw[2] - tz - mc[2])
+            fw = (fw[0] - fx, fw[1] - fy, fw[2] - fz)
+        return [w[0] * mw[0] + w[1] * mw[1] + w[2] * mw[2] for w in (w1, w2, w3)] + list(fw)
 
     def torques(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None,
                 wrench_brace: ArrayLike | None = None) -> Array:

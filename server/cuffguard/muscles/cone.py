@@ -19,7 +19,7 @@ docs/validation.md. Units: m, rad.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,14 +37,19 @@ class StabilityCone:
     #: Largest angle [rad] by which a force the pyramid admits can lie outside the circular cone
     #: (at a vertex; 0 for the inscribed pyramid).
     outside_rad: float = 0.0
+    _axis_f: tuple[float, ...] = field(init=False, repr=False, compare=False, default=())
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_axis_f", tuple(float(v) for v in self.axis))
 
     def angle_to_axis(self, force: ArrayLike) -> float:
         """Angle [rad] between ``force`` and the cone axis (nan for a zero force)."""
-        f = np.asarray(force, dtype=float)
-        norm = math.sqrt(float(f @ f))
+        x, y, z = np.asarray(force, dtype=float).tolist()  # plain floats: this runs every frame
+        norm = math.sqrt(x * x + y * y + z * z)
         if norm == 0.0 or not math.isfinite(norm):
             return float("nan")
-        return math.acos(min(1.0, max(-1.0, float(f @ self.axis) / norm)))
+        ax, ay, az = self._axis_f
+        return math.acos(min(1.0, max(-1.0, (x * ax + y * ay + z * az) / norm)))
 
     def margin_rad(self, force: ArrayLike) -> float:
         """Half-angle minus the force's angle to the axis: positive inside the cone."""

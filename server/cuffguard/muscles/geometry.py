@@ -10,8 +10,10 @@ and moment arms [m], directions dimensionless (net pull on the arm per newton, g
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,6 +58,7 @@ class MuscleGeometry:
         self._hi_f = [float(a[-1]) for a in self._axes]
         self._axes_l = [a.tolist() for a in self._axes]
         self._strides_l = [int(x) for x in self._strides]
+        self._last_cell = [len(a) - 2 for a in self._axes_l]  # highest cell index per axis
 
     @property
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -92,6 +95,36 @@ class MuscleGeometry:
         return GeometrySample(
             lengths_m=vals[:, 0].copy(), moment_arms_m=vals[:, 1:4].copy(),
             directions=vals[:, 4:7].copy(), clamped=clamped)
+
+    def clamp_fast(self, q: Any) -> tuple[list[float], bool]:
+        """:meth:`clamp` on plain floats (the 1 kHz step; numpy calls on 3-vectors cost µs each)."""
+        try:
+            x0, x1, x2 = map(float, q.tolist() if isinstance(q, np.ndarray) else q)
+        except (TypeError, ValueError):
+            raise ValueError(f"q must be 3 finite angles in rad, got {q!r}") from None
+        if not (math.isfinite(x0) and math.isfinite(x1) and math.isfinite(x2)):
+            raise ValueError(f"q must be 3 finite angles in rad, got {q!r}")
+        lo, hi = self._lo_f, self._hi_f
+        qc = [min(max(x0, lo[0]), hi[0]), min(max(x1, lo[1]), hi[1]), min(max(x2, lo[2]), hi[2])]
+        return qc, qc != [x0, x1, x2]
+
+    def packed(self, qc: list[float]) -> NDArray[np.float64]:
+        """Interpolated (n, 7) rows [length, moment arms (3), direction (3)] at a clamped pose given
+        as plain floats (:meth:`clamp_fast`); the same convex combination as :meth:`evaluate`."""
+        (a0, a1, a2), (x, y, z), (n0, n1, n2) = self._axes_l, qc, self._last_cell
+        # _cell unrolled (the same cells and fractions; the loop costs more than the arithmetic).
+        i = min(max(bisect_right(a0, x) - 1, 0), n0)
+        j = min(max(bisect_right(a1, y) - 1, 0), n1)
+        k = min(max(bisect_right(a2, z) - 1, 0), n2)
+        fx = (x - a0[i]) / (a0[i + 1] - a0[i])
+        fy = (y - a1[j]) / (a1[j + 1] - a1[j])
+        fz = (z - a2[k]) / (a2[k + 1] - a2[k])
+        base = i * self._strides_l[0] + j * self._strides_l[1] + k
+        gx, gy, gz = 1.0 - fx, 1.0 - fy, 1.0 - fz
+        w = np.array([gx * gy * gz, gx * gy * fz, gx * fy * gz, gx * fy * fz,
+                      fx * gy * gz, fx * gy * fz, fx * fy * gz, fx * fy * fz])
+        # take + dot: fancy indexing and the @ operator cost several times more at this size.
+        return w.dot(self._packed.take(self._corner_offsets + base, axis=0)).reshape(self._n, 7)
 
     def evaluate_many(self, poses: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """Vectorised lengths (N, n), moment arms (N, n, 3), directions (N, n, 3) at poses (N, 3)."""

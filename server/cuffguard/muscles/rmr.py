@@ -39,7 +39,16 @@ the reported reserves are τ − Σ R·F, i.e. they also absorb osqp's primal re
 balance holds exactly. ``objective_scale`` (default 0.03) trades a little optimality (worst grid
 pose 1.4 % of F_max from the unscaled solution) for far fewer ADMM iterations near the cone's edge.
 
-Implementation: one osqp problem set up once (with a representative frame, since osqp's Ruiz
+Implementation (``RMRSolver(..., qp="daqp")``, the default for :meth:`RMRSolver.solve`): the frame
+is a 25-variable dense QP solved exactly by DAQP's dual active-set method, warm-started from the
+previous frame's working set (:mod:`cuffguard.muscles.rmr_dense`); the inputs are computed with
+as few numpy calls as possible — one gather for the interpolation, one for both force–length
+curves (:class:`~cuffguard.muscles.force_length.RigidTendonForces`), the arm's closed-form
+inverse dynamics on plain floats (:meth:`ShoulderArm.loads`, equal to pinocchio's to rounding) —
+because at this size each call costs about what its arithmetic does. The osqp problem below
+serves :func:`static_forces` and ``qp="osqp"`` (the reference path; docs/benchmarks.md compares).
+
+osqp: one problem set up once (with a representative frame, since osqp's Ruiz
 scaling is fixed at setup); per frame only the constraint matrix's CSC data array (fixed dense
 sparsity pattern) and the bounds are updated in place and the solve is warm-started from the
 previous solution. Frames osqp does not solve are retried once cold, then reported with their
@@ -49,7 +58,6 @@ status and NaN results, never numbers.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -59,105 +67,33 @@ from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.biomech.shoulder_dynamics import ShoulderArm
 from cuffguard.muscles.cone import stability_cone
-from cuffguard.muscles.force_length import TabulatedCurves, active_gain, passive_force
+from cuffguard.muscles.force_length import RigidTendonForces, TabulatedCurves, active_gain, passive_force
 from cuffguard.muscles.geometry import MuscleGeometry
 from cuffguard.muscles.rmr_circular import solve_circular
+from cuffguard.muscles.rmr_dense import STATUS, DenseRMRQP
+from cuffguard.muscles.rmr_types import RMROptions, RMRResult
 
 Array = NDArray[np.float64]
+
+#: ``RMROptions()``: the defaults (a frozen, shareable value).
+DEFAULT_OPTIONS = RMROptions()
 
 #: osqp's initial ADMM step size (its default), restored on every cold start.
 RHO0 = 0.1
 
 
-@dataclass(frozen=True)
-class RMROptions:
-    """Solver settings (SI units). ``muscle_weights`` None means w_i = 1 for every muscle."""
+class RMRSolver:
+    """Warm-started RMR QP for one geometry + arm; keeps the previous activations for the bounds.
 
-    stability: bool = True
-    #: Pyramid approximating the circular glenoid cone (the peer solver's c = (angle/max)² − 1 ≤ 0):
-    #: "mid": vertices just outside and faces just inside the circle, by ±(1 − cos(π/f))/(1 + cos(π/f))
-    #: in tan (12 faces: ±1.7 %, unbiased on average); "inscribed": all inside the circle
-    #: (conservative, biased by up to 1 − cos(π/faces); the previous default, 8 faces); "circular":
-    #: the exact circular cone as a second-order cone with Clarabel (:mod:`cuffguard.muscles.rmr_circular`;
-    #: the peer-matching mode, ≈ 10× slower, no warm start; ``cone_faces`` unused).
-    cone: str = "mid"
-    cone_faces: int = 12
-    cone_half_angle_rad: float | None = None  # None: from the Glenoid_Edge marker
-    reserve_weight: float = 10.0  # per (N·m)², as the peer solver's reserve actuators (weight 10)
-    tau_act_s: float = 0.010
-    tau_deact_s: float = 0.040
-    min_activation: float = 0.0
-    passive: bool = True
-    #: "model": the table's sampled force–length curves (Millard 2012 for the reference model),
-    #: Thelen 2003 when the table has none; "thelen": always Thelen (see force_length).
-    force_length: str = "model"
-    muscle_weights: tuple[float, ...] | None = None
-    # ADMM tolerances + polishing (polishing solves the active set's KKT system exactly); 1e-5
-    # together with objective_scale keeps warm and cold solves within 2e-3·F_max of each other.
-    eps_abs: float = 1e-5
-    eps_rel: float = 1e-5
-    max_iter: int = 10000
-    polish: bool = True
-    #: A frame osqp does not solve from the warm start is retried once from a cold start (the
-    #: previous frame's duals can mislead ADMM after a wrapping seam or near saturation).
-    retry_cold: bool = True
-    #: The objective is handed to osqp multiplied by this factor (same minimiser). osqp's dual
-    #: tolerance does not scale with it, so 0.03 stops ADMM earlier where the optimum is flat (near
-    #: the cone's edge): with eps 1e-5, p99 iterations 1450 on the benchmark trajectory (objective
-    #: unscaled, eps 1e-4: 3300); over the 5° grid forces stay within 1e-8·F_max of the unscaled
-    #: solution at 99 % of poses (worst 1.4 %). 1.0: see ``static_forces(accurate=True)``.
-    objective_scale: float = 0.03
-    #: Real-time cap on osqp's run time per attempt [s] (None: only max_iter limits it); a frame
-    #: that hits it is reported (status "run time limit reached"), not returned.
-    time_limit_s: float | None = None
-    #: osqp's ADMM step-size adaptation every this many iterations (0: osqp's default, which adapts
-    #: after a fraction of the setup *time*, so results and iteration counts depend on the machine's
-    #: load). 50: reproducible, and what the default amounted to on this problem (docs/benchmarks.md).
-    adaptive_rho_interval: int = 50
-
-    def __post_init__(self) -> None:
-        if self.cone not in ("mid", "inscribed", "circular"):
-            raise ValueError(f"cone must be 'mid', 'inscribed' or 'circular', got {self.cone!r}")
-        if self.force_length not in ("model", "thelen"):
-            raise ValueError(f"force_length must be 'model' or 'thelen', got {self.force_length!r}")
-        if self.tau_act_s <= 0 or self.tau_deact_s <= 0:
-            raise ValueError("activation time constants must be positive")
-        if not 0.0 <= self.min_activation < 1.0:
-            raise ValueError("min_activation must lie in [0, 1)")
-        if self.reserve_weight <= 0:
-            raise ValueError("reserve_weight must be positive")
-        if not self.objective_scale > 0:
-            raise ValueError("objective_scale must be positive")
-        if self.time_limit_s is not None and not self.time_limit_s > 0:
-            raise ValueError("time_limit_s must be positive seconds or None")
-
-
-@dataclass(frozen=True)
-class RMRResult:
-    """One frame. ``cone_margin_rad`` > 0: F_GH inside the glenoid cone by that angle.
-
-    ``forces_n`` is each muscle's total fibre force along its tendon (active g·a plus passive p [N]),
-    the force the equilibrium and the joint reaction see; ``active_forces_n`` (g·a [N]) is the
-    contractile part alone, the one that recruits motor units and so drives fatigue.
+    ``qp`` chooses the solver of :meth:`solve` for the pyramid cones: "daqp" (default; the exact
+    dense active-set solution, :mod:`cuffguard.muscles.rmr_dense`) or "osqp" (the ADMM problem
+    below, with the osqp settings of :class:`RMROptions`). :func:`static_forces` always uses osqp.
     """
 
-    activations: Array
-    forces_n: Array
-    reserves_nm: Array
-    reaction_force_n: Array
-    cone_margin_rad: float
-    status: str
-    ok: bool
-    torques_nm: Array
-    clamped: bool
-    iterations: int
-    active_forces_n: Array
-
-
-class RMRSolver:
-    """Warm-started RMR QP for one geometry + arm; keeps the previous activations for the bounds."""
-
-    def __init__(self, geometry: MuscleGeometry, arm: ShoulderArm, options: RMROptions = RMROptions()) -> None:
+    def __init__(self, geometry: MuscleGeometry, arm: ShoulderArm, options: RMROptions = DEFAULT_OPTIONS,
+                 qp: str = "daqp") -> None:
+        if qp not in ("daqp", "osqp"):
+            raise ValueError(f"qp must be 'daqp' or 'osqp', got {qp!r}")
         self.geometry, self.arm, self.options = geometry, arm, options
         t = geometry.table
         self.names = geometry.names
@@ -175,6 +111,13 @@ class RMRSolver:
         if w.shape != (n,) or np.any(w <= 0):
             raise ValueError(f"muscle_weights must be {n} positive numbers")
         self._w = w
+        lengths = np.asarray(t.lengths).reshape(-1, n)
+        self._forces = RigidTendonForces(*self._params, self.curves, (lengths.min(axis=0), lengths.max(axis=0)))
+        self._no_passive = np.zeros(n)
+        self._span, self._decay = -1.0, (0.0, 1.0)
+        self._dense = (None if self._exact or qp == "osqp" else
+                       DenseRMRQP(w, options.reserve_weight, self.cone.normals if m else np.zeros((0, 3)),
+                                  options.time_limit_s))
         self._p_diag = np.concatenate([2.0 * w, np.full(3, 2.0 * options.reserve_weight)])
         p = sp.diags(options.objective_scale * self._p_diag).tocsc()
         # Fixed pattern: muscle column j has rows 0-2 (torque), 3+j (bound), cone rows; reserve
@@ -214,6 +157,8 @@ class RMRSolver:
         self._a_prev = np.full(self.n, self.options.min_activation)
         self._since_ok_s = 0.0
         self._cold_start()
+        if self._dense is not None:
+            self._dense.cold()
 
     def _cold_start(self) -> None:
         # osqp keeps its adapted step size ρ between solves; restore the initial one as well so a
@@ -242,9 +187,55 @@ class RMRSolver:
     def solve(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None,
               wrench_brace: ArrayLike | None = None, dt_s: float | None = None) -> RMRResult:
         """Muscle activations and forces for one frame (see the module docstring)."""
-        geo, tau, f0, gain, fp, lo, hi, clamped = self._load(q, qd, qdd, wrench_brace, dt_s)
-        self._solver.update(Ax=self._data, l=self._l, u=self._u)
-        return self._solve_loaded(geo, tau, f0, gain, fp, lo, hi, clamped, dt_s)
+        if self._dense is None:
+            geo, tau, f0, gain, fp, lo, hi, clamped = self._load(q, qd, qdd, wrench_brace, dt_s)
+            self._solver.update(Ax=self._data, l=self._l, u=self._u)
+            return self._solve_loaded(geo, tau, f0, gain, fp, lo, hi, clamped, dt_s)
+        return self._solve_dense(q, qd, qdd, wrench_brace, dt_s)
+
+    def _solve_dense(self, q: ArrayLike, qd: ArrayLike | None, qdd: ArrayLike | None,
+                     wrench_brace: ArrayLike | None, dt_s: float | None) -> RMRResult:
+        """The real-time path: the inputs of :meth:`_load`, each computed once with as few numpy
+        calls as possible (at n = 22 every call costs about as much as the arithmetic it does)."""
+        dense = self._dense
+        assert dense is not None
+        qc, clamped = self.geometry.clamp_fast(q)
+        rows = self.geometry.packed(qc)
+        z = np.array([0.0, *self.arm.loads(qc, qd, qdd, wrench_brace)])  # (0, τ, F_0): see DenseRMRQP.load
+        gain, fp = self._forces(rows[:, 0])
+        if not self.options.passive:
+            fp = self._no_passive
+        lo, hi = dense.bounds
+        self._bounds_into(dt_s, lo, hi)
+        dense.load(rows, gain, fp, z)
+        x, status, iterations = dense.solve()
+        if x is None and self.options.retry_cold and status != STATUS[-7]:  # a late frame stays late
+            dense.cold()
+            x, status, more = dense.solve()
+            iterations += more
+        return self._finish(None if x is None else x[: self.n], status, iterations, rows, gain, fp, z[1:4], z[4:],
+                            lo, hi, clamped, dt_s)
+
+    def _bounds_into(self, dt_s: float | None, lo: Array, hi: Array) -> None:
+        """:meth:`_bounds` written into ``lo``/``hi`` in place."""
+        o = self.options
+        if dt_s is None:
+            lo[:], hi[:] = o.min_activation, 1.0
+            return
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s must be positive seconds or None, got {dt_s}")
+        span = dt_s + self._since_ok_s
+        if span != self._span:  # the exponentials only change with the time step
+            self._span, self._decay = span, (1.0 - math.exp(-span / o.tau_act_s), math.exp(-span / o.tau_deact_s))
+        rise, decay = self._decay
+        a = self._a_prev
+        np.multiply(a, 1.0 - rise, out=hi)
+        hi += rise  # a + (1 − a)·rise
+        np.multiply(a, decay, out=lo)
+        if o.min_activation > 0.0:
+            np.maximum(lo, o.min_activation, out=lo)
+        # No max(hi, lo) needed: a lies in [min_activation, 1] (clipped into the last bounds), so
+        # lo ≤ a ≤ hi already.
 
     def _load(self, q: ArrayLike, qd: ArrayLike | None, qdd: ArrayLike | None, wrench_brace: ArrayLike | None,
               dt_s: float | None) -> tuple:
@@ -311,26 +302,33 @@ class RMRSolver:
         return res.x[: self.n] if ok else None
 
     def _solve_loaded(self, geo, tau, f0, gain, fp, lo, hi, clamped, dt_s) -> RMRResult:
-        n = self.n
         if self._exact:
             x, status = self._solve_exact()
-            ok, iterations = x is not None, 0
+            iterations = 0
         else:
             res, ok, iterations = self._attempt()
-            x, status = res.x[:n], str(res.info.status)
-        if not ok:
+            x, status = (res.x[: self.n] if ok else None), str(res.info.status)
+        rows = np.hstack([geo.lengths_m[:, None], geo.moment_arms_m, geo.directions])
+        return self._finish(x, status, iterations, rows, gain, fp, tau, f0, lo, hi, clamped, dt_s)
+
+    def _finish(self, x: Array | None, status: str, iterations: int, rows: Array, gain: Array, fp: Array,
+                tau: Array, f0: Array, lo: Array, hi: Array, clamped: bool, dt_s: float | None) -> RMRResult:
+        """The frame's result from the solver's activations ``x`` (None: not solved); ``rows`` (n, 7)
+        as :meth:`MuscleGeometry.packed` (length, moment arms, pull directions)."""
+        n = self.n
+        if x is None:
             self._since_ok_s += dt_s or 0.0
             nan_n, nan3 = np.full(n, np.nan), np.full(3, np.nan)
             return RMRResult(nan_n, nan_n.copy(), nan3, nan3.copy(), float("nan"), status, False, tau,
                              clamped, iterations, nan_n.copy())
-        assert x is not None  # ok implies a solution
         a = np.minimum(np.maximum(x, lo), hi)
         active = gain * a
         forces = active + fp
-        reaction = geo.directions.T @ forces - f0
-        # The reserves close the torque balance exactly: they absorb osqp's primal residual (within
-        # its tolerance) on top of the reserve torque it chose, so Σ R·F + r = τ holds to rounding.
-        reserves = tau - geo.moment_arms_m.T @ forces
+        pulled = forces @ rows  # (Σ l·F (unused), Σ R·F, Σ d·F)
+        reaction = pulled[4:] - f0
+        # The reserves close the torque balance exactly: they absorb the solver's primal residual
+        # (within its tolerance) on top of the reserve torque it chose, so Σ R·F + r = τ holds to rounding.
+        reserves = tau - pulled[1:4]
         self._a_prev, self._since_ok_s = a, 0.0
         return RMRResult(a, forces, reserves, reaction, self.cone.margin_rad(reaction), status, True,
                          tau, clamped, iterations, active)
