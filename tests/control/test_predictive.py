@@ -120,3 +120,38 @@ def test_pessimistic_rates_bound_the_exact_rates(v: list[float], gain: float) ->
     for g in exact:
         # Loading: a strict bound; recovery is linearised (relative error ~k·R·h/C ≪ 1e-3).
         assert np.all(bound[g] >= exact[g] - 1e-3 * np.abs(exact[g]) - 1e-15)
+
+
+def test_switch_hysteresis_shrinks_with_the_needs() -> None:
+    # The infraspinatus was being caught up; now the supraspinatus needs 0.004 more. An absolute 0.02
+    # hysteresis would keep loading the infraspinatus to its target with the other far behind.
+    g = _one_layer([0.01, 0.002])
+    levels = {"infraspinatus": 0.19, "supraspinatus": 0.186}
+    valid = np.ones(g.shape, dtype=bool)
+    rates = {"infraspinatus": g, "supraspinatus": g[:, :, ::-1].copy()}
+    kept = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(largest_region=False, min_cells=1,
+                              ratio_min_cells=1, switch_hysteresis_rel=1.0), previous_needs="infraspinatus")
+    assert kept.needs == "infraspinatus"
+    switched = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(largest_region=False, min_cells=1,
+                                  ratio_min_cells=1, switch_hysteresis_rel=0.25), previous_needs="infraspinatus")
+    assert switched.needs == "supraspinatus"
+
+
+def test_safe_reach_offers_only_regions_the_player_can_reach_without_crossing_hot_poses() -> None:
+    # One layer, five poses in a row; the player stands at pose 0, which loads the infraspinatus slowly.
+    # The supraspinatus is 0.001 short of its target and rests at poses 0, 3 and 4, but poses 1–2 load
+    # it fast: pose 4 (the fast infraspinatus pose) lies behind them, so it is not offered.
+    g_i = _one_layer([0.002, 0.0, 0.0, 0.0, 0.01])
+    g_s = _one_layer([0.0, 0.02, 0.02, 0.0, 0.0])
+    levels = {"infraspinatus": 0.1, "supraspinatus": 0.199}
+    valid = np.ones(g_i.shape, dtype=bool)
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    free = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, safe_reach=False)
+    out = predictive_balance(rates, levels, TARGETS, valid, free, anchor=(0, 0, 0))
+    assert out.mode == "catch_up" and out.allowed[0, 0].tolist() == [True, False, False, False, True]
+    safe = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1)  # safe_reach on by default
+    out = predictive_balance(rates, levels, TARGETS, valid, safe, anchor=(0, 0, 0))
+    assert out.mode == "catch_up" and out.allowed[0, 0].tolist() == [True, False, False, False, False]
+    # From a hot pose nothing is restricted: the player has to leave anyway.
+    out = predictive_balance(rates, levels, TARGETS, valid, safe, anchor=(0, 0, 1))
+    assert out.allowed[0, 0].tolist() == [True, False, False, False, True]

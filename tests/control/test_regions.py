@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from cuffguard.control.regions import largest_region_per_layer
+from cuffguard.control.regions import largest_region_per_layer, reachable_from
 
 
 def _components(layer: np.ndarray) -> list[set[tuple[int, int]]]:
@@ -104,3 +104,43 @@ def test_regions_below_the_minimum_are_dropped() -> None:
     m[1, 1, 1] = True
     out = largest_region_per_layer(m, drop_smaller_than=2)
     assert out[0, 0, 0:3].all() and not out[1].any()
+
+
+def test_nearest_everywhere_keeps_the_region_nearest_the_player_in_every_layer() -> None:
+    m = np.zeros((2, 3, 7), dtype=bool)
+    m[0, 0, 0:2] = True          # the player's own region (2 cells)
+    m[0, 2, 3:7] = True
+    m[1, 0, 0:2] = True          # near the player's (row, col) in the next layer: 2 cells
+    m[1, 2, 3:7] = True          # far, but the largest
+    out = largest_region_per_layer(m, anchor=(0, 0, 1), anchor_min_cells=2, nearest_everywhere=True)
+    assert out[1, 0, 0:2].all() and not out[1, 2].any()
+    assert out[0, 0, 0:2].all() and not out[0, 2].any()
+    # Regions too small for the minimum are passed over for the nearest big-enough one.
+    big = largest_region_per_layer(m, anchor=(0, 0, 1), anchor_min_cells=3, nearest_everywhere=True)
+    assert big[1, 2, 3:7].all() and not big[1, 0].any()
+
+
+def test_reachable_from_follows_safe_cells_across_layers_and_not_through_unsafe_ones() -> None:
+    safe = np.zeros((2, 3, 5), dtype=bool)
+    safe[0, 0, 0:3] = True
+    safe[1, 1, 3] = True         # diagonal neighbour of (0, 0, 2) in the next layer: connected
+    safe[0, 2, 0:2] = True       # separated from the start by an unsafe row (and two columns from (1, 1, 3))
+    out = reachable_from(safe, (0, 0, 0))
+    assert out is not None
+    assert out[0, 0, 0:3].all() and out[1, 1, 3] and not out[0, 2].any()
+    assert reachable_from(safe, (0, 1, 0)) is None   # starting on an unsafe cell restricts nothing
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(1, 4), st.integers(1, 7), st.integers(1, 7))),
+       st.integers(0, 6), st.integers(0, 6), st.integers(1, 4))
+def test_nearest_everywhere_matches_brute_force(m: np.ndarray, row: int, col: int, min_cells: int) -> None:
+    row, col = min(row, m.shape[1] - 1), min(col, m.shape[2] - 1)
+    out = largest_region_per_layer(m, anchor=(0, row, col), anchor_min_cells=min_cells, nearest_everywhere=True)
+    for k in range(m.shape[0]):
+        big = [c for c in _components(m[k]) if len(c) >= min_cells]
+        kept = set(zip(*np.nonzero(out[k]), strict=True))
+        if not big:
+            continue  # no region of that size: the layer keeps its largest (covered above)
+        dist = [min((r - row) ** 2 + (c - col) ** 2 for r, c in comp) for comp in big]
+        assert kept in [comp for comp, d in zip(big, dist, strict=True) if d == min(dist)]

@@ -87,8 +87,8 @@ def _true_forces():
     from cuffguard.muscles.geometry import MuscleGeometry
     from cuffguard.muscles.rmr import RMRSolver
 
-    # A fresh solver per game: RMRSolver.reset() does not restore osqp's internal state bit for bit,
-    # and a game must depend on its seed only.
+    # A fresh solver per game: its warm start carries the previous frame's working set, and a game must
+    # depend on its seed only.
     table, cols = _WORKER["table"], _WORKER["cols"]
     solver = RMRSolver(MuscleGeometry(table), ShoulderArm(table))
     stats = {"solves": 0, "failed": 0}

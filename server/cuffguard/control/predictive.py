@@ -31,6 +31,17 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    the grid's error is mostly threshold crossings between nodes, which a multiplicative gain models
    badly (it inflated a group's gain until the balancer believed resting poses were loading).
 
+5. **Short, safe trips at the end** (issue 12 re-tuning on the active-force grid; traced games showed
+   that most of the remaining overshoot was picked up *between* regions, while the player crossed
+   unchecked poses to a region chosen far away). Three rules:
+   ``nearest_region``: in every layer the region nearest to the player is offered, not the largest
+   (a player who turns to another layer keeps the dot where it is); ``safe_reach``: when the player
+   stands on a pose where neither group would gain more than its need + margin within ``guard_s``,
+   only regions connected to it through such poses are offered (26-connected: layer and plane change
+   together), so the trip never crosses a pose that overshoots on the way; and the switch hysteresis
+   is at most ``switch_hysteresis_rel`` of the larger need — an absolute 0.02 kept loading the group
+   that was nearly done while the other, 0.02 behind, waited (the 0.20:0.20 case's systematic +0.01).
+
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.
 """
@@ -52,6 +63,7 @@ from cuffguard.control.balancer import (
     normalise,
 )
 from cuffguard.control.fatigue_grid import RateModel, StaticForceGrid, group_levels
+from cuffguard.control.regions import reachable_from
 from cuffguard.fatigue.peternel import PeternelParams, step
 
 
@@ -63,8 +75,8 @@ class PredictiveConfig:
     ``min_cells`` smallest region worth offering (else widen), ``exit_guard`` the ratio band's speed
     limit near the targets (module docstring, item 1), ``ratio_min_cells`` the same for the
     ratio band (raising it to 40 trades rare small ratio regions for fewer long trips; campaigns
-    were mixed, so it stays equal), ``switch_hysteresis`` [-] see
-    :func:`predictive_balance`."""
+    were mixed, so it stays equal), ``switch_hysteresis`` [-] and ``switch_hysteresis_rel`` [-] see
+    :func:`predictive_balance`; ``nearest_region`` and ``safe_reach`` are item 5 of the module docstring."""
 
     tolerance: float = 0.15
     guard_s: float = 3.0
@@ -77,9 +89,12 @@ class PredictiveConfig:
     min_cells: int = 12
     ratio_min_cells: int = 12
     switch_hysteresis: float = 0.02
+    switch_hysteresis_rel: float = 0.5
     correct_rates: bool = False
     largest_region: bool = True
     exit_guard: bool = True
+    nearest_region: bool = True
+    safe_reach: bool = True
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
@@ -123,8 +138,9 @@ def predictive_balance(
 
     ``guard_rates`` (default ``rates``) are the pessimistic rates the guard and the rest test use;
     ``anchor`` is the player's grid index (their own region is kept in their layer when playable);
-    ``previous_needs`` keeps the catching-up group until the other needs ``switch_hysteresis`` more,
-    so near-equal needs do not flip the board between two far-apart rest regions every sample.
+    ``previous_needs`` keeps the catching-up group until the other needs ``switch_hysteresis`` more
+    (at most ``switch_hysteresis_rel`` times the larger need), so near-equal needs do not flip the
+    board between two far-apart rest regions every sample.
     """
     z = needed_fatigue(levels, targets)
     pess = rates if guard_rates is None else guard_rates
@@ -133,7 +149,8 @@ def predictive_balance(
         empty = np.zeros(valid.shape, dtype=bool)
         return BalancerOutput(empty, np.zeros(valid.shape), "over", None, float("nan"), 0.0, 0, dict(levels), True)
     n, m = (a, b) if z[a] >= z[b] else (b, a)
-    if previous_needs == m and z[m] > 0 and z[m] >= z[n] - config.switch_hysteresis:
+    hysteresis = min(config.switch_hysteresis, config.switch_hysteresis_rel * z[n])
+    if previous_needs == m and z[m] > 0 and z[m] >= z[n] - hysteresis:
         n, m = m, n
     g_n, g_m = rates[n], rates[m]
     p_n, p_m = pess[n], pess[m]
@@ -141,6 +158,13 @@ def predictive_balance(
     r = z[n] / z[m] if z[m] > 0 else float("inf")
     tol, margin = config.tolerance, config.margin
     overshoot = predicted_overshoot(g_n, g_m, z[n], z[m], sample_time_s) if z[m] > 0 else None
+    reach = None
+    if config.safe_reach and anchor is not None:
+        # Poses where neither group would gain more than its need (+ margin) while the player stays
+        # guard_s there; offered regions must be reachable through them (see the module docstring).
+        safe = valid & (p_n * config.guard_s <= max(z[n], 0.0) + config.margin) & (
+            p_m * config.guard_s <= max(z[m], 0.0) + config.margin)
+        reach = reachable_from(safe, anchor)
     for widened in range(config.max_widen + 1):
         if overshoot is not None:
             # Early on a relative bound (feedback has time to correct), at the end an absolute one.
@@ -150,10 +174,12 @@ def predictive_balance(
                 # Whichever group arrives first, the player still has to leave the pose (reaction and
                 # exit, guard_s): neither may then gain more than what it needs plus the margin.
                 band &= (p_n * config.guard_s <= z[n] + margin) & (p_m * config.guard_s <= z[m] + margin)
+            if reach is not None and (band & reach).any():
+                band &= reach
             if band.any():
                 values = 0.5 * (1.0 - overshoot / bound) + 0.5 * normalise(g_n, band)
-                out = finish(band, values, base, anchor, config.min_cells, mode="ratio", needs=n, ratio=r,
-                             threshold=bound, widened=widened, levels=dict(levels), game_over=False)
+                out = finish(band, values, base, anchor, config.min_cells, config.nearest_region, mode="ratio",
+                             needs=n, ratio=r, threshold=bound, widened=widened, levels=dict(levels), game_over=False)
                 if _playable(out, config, config.ratio_min_cells):
                     return out
         # m is done, or no pose brings both in together: m rests (robustly) while n progresses; n must
@@ -163,10 +189,12 @@ def predictive_balance(
         # fatigue "a little" while the player crosses black areas is what overshoots at the end.
         rest_margin = config.margin * config.widen_factor ** max(0, widened - config.max_widen // 2)
         rest = valid & (g_n > 0) & (p_m * config.guard_s <= rest_margin) & n_guard
+        if reach is not None and (rest & reach).any():
+            rest &= reach
         if rest.any():
             mode = "rest_other" if z[m] <= 0 else "catch_up"
-            out = finish(rest, g_n - g_m, base, anchor, config.min_cells, mode=mode, needs=n, ratio=r, threshold=margin,
-                         widened=widened, levels=dict(levels), game_over=False)
+            out = finish(rest, g_n - g_m, base, anchor, config.min_cells, config.nearest_region, mode=mode, needs=n,
+                         ratio=r, threshold=margin, widened=widened, levels=dict(levels), game_over=False)
             if _playable(out, config):
                 return out
         tol *= config.widen_factor

@@ -42,7 +42,8 @@ def _layer_of_labels(labels: NDArray[np.int32], n: int) -> NDArray[np.intp]:
 
 
 def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, int] | None = None,
-                             anchor_min_cells: int = 1, drop_smaller_than: int = 1) -> NDArray[np.bool_]:
+                             anchor_min_cells: int = 1, drop_smaller_than: int = 1,
+                             nearest_everywhere: bool = False) -> NDArray[np.bool_]:
     """Keep, in every layer ``mask[k]``, only the largest 8-connected region (ties: the first found).
 
     Layers without any allowed point stay empty. With ``anchor`` = the player's (layer, row, col), the
@@ -50,6 +51,9 @@ def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, in
     cells, else the nearest region of that size: a slightly larger region elsewhere must not make the
     board jump under the player or send them on a long trip through black (hot) areas.
     Kept regions with fewer than ``drop_smaller_than`` cells are removed (needles nobody can stay in).
+    With ``nearest_everywhere`` every layer keeps the region nearest to the anchor's (row, col)
+    instead of its largest: a player who turns to another layer keeps the dot where it is, so the
+    nearest region there is the shortest trip through cells nobody checked.
     """
     mask = np.asarray(mask)
     if mask.ndim != 3 or mask.dtype != np.bool_:
@@ -70,12 +74,41 @@ def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, in
     keep[tied[first]] = True
     if drop_smaller_than > 1:
         keep &= sizes >= drop_smaller_than
-    if anchor is not None:
+    if anchor is not None and nearest_everywhere:
+        chosen = _nearest_labels(labels, anchor[1:], sizes, anchor_min_cells)
+        keep[ids[np.isin(layer_of[1:], np.flatnonzero(chosen))]] = False
+        keep[chosen[chosen > 0]] = True
+    elif anchor is not None:
         own = _anchor_label(labels[anchor[0]], anchor[1:], sizes, anchor_min_cells)
         if own:
             keep[ids[(layer_of[1:] == anchor[0])]] = False
             keep[own] = True
     return keep[labels]
+
+
+def _nearest_labels(labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDArray[np.intp],
+                    min_cells: int) -> NDArray[np.intp]:
+    """Per layer, the label of the big-enough region nearest to ``cell`` (its own region when big
+    enough: distance 0), 0 where a layer has none; :func:`_anchor_label` for all layers at once."""
+    n_layers, rows, cols = labels.shape
+    d2 = ((np.arange(rows)[:, None] - cell[0]) ** 2 + (np.arange(cols)[None, :] - cell[1]) ** 2).astype(float)
+    big = (labels > 0) & (sizes[labels] >= min_cells)
+    dist = np.where(big, d2[None], np.inf).reshape(n_layers, -1)
+    at = dist.argmin(axis=1)
+    found = np.isfinite(dist[np.arange(n_layers), at])
+    return np.where(found, labels.reshape(n_layers, -1)[np.arange(n_layers), at], 0)
+
+
+_STRUCTURE_3D = np.ones((3, 3, 3), dtype=bool)
+
+
+def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDArray[np.bool_] | None:
+    """Cells connected to ``start`` through ``safe`` cells (26-connectivity: the player changes layer
+    and moves in the plane at once); None when ``start`` itself is not safe (nothing to restrict)."""
+    if not safe[start]:
+        return None
+    labels, _ = ndimage.label(safe, structure=_STRUCTURE_3D)
+    return labels == labels[start]
 
 
 def _anchor_label(layer_labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDArray[np.intp],
