@@ -45,3 +45,18 @@ def test_cache_dir_honours_environment(monkeypatch, tmp_path) -> None:
     monkeypatch.delenv("CUFFGUARD_CACHE_DIR")
     monkeypatch.chdir(tmp_path)
     assert grid_cache.cache_dir() == tmp_path / "var" / "cache"
+
+
+def test_total_force_grid_is_cached_apart_and_adds_passive_force(tmp_path) -> None:
+    import pytest
+
+    axes = _axes(30.0)
+    active, key_a = grid_cache.load_or_build_grid(axes, directory=tmp_path, progress=False)
+    total, key_t = grid_cache.load_or_build_grid(axes, directory=tmp_path, progress=False, force="total")
+    assert key_a != key_t and len(list(tmp_path.glob("force-grid-*.npz"))) == 2
+    ok = active.valid & total.valid
+    diff = total.bundle_major[:, ok] - active.bundle_major[:, ok]
+    assert diff.min() >= -1e-3 and diff.max() > 1.0  # passive fibre force ≥ 0, and some muscle is taut
+    assert grid_cache.load_or_build_grid(axes, directory=tmp_path, progress=False)[1] == key_a  # from cache
+    with pytest.raises(ValueError, match="force"):
+        grid_cache.load_or_build_grid(axes, directory=tmp_path, progress=False, force="passive")

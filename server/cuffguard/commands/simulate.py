@@ -53,19 +53,22 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--safety-stop", action="store_true",
                    help="end games at target + margin as live sessions do (default off: the thesis's comparison "
                    "lets every game run to completion, so baseline SDs are not truncated)")
+    p.add_argument("--fatigue-force", choices=("active", "total"), default="active",
+                   help="force fed to Eq. 1, in the truth and the balancer's grid: active fibre force (default) "
+                   "or total (active + passive), the solver's muscle force as the thesis used it")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
-def _init_worker(resolution_deg: float, static_truth: bool) -> None:
+def _init_worker(resolution_deg: float, static_truth: bool, force: str = "active") -> None:
     import numpy as np
 
     from cuffguard.control.fatigue_grid import GridAxes
     from cuffguard.fatigue.muscle_groups import thesis_params
     from cuffguard.session.grid_cache import load_or_build_grid
 
-    grid, _ = load_or_build_grid(GridAxes.thesis(np.deg2rad(resolution_deg)), progress=False)
-    _WORKER.update(grid=grid, params=thesis_params(names=grid.names), static_truth=static_truth)
+    grid, _ = load_or_build_grid(GridAxes.thesis(np.deg2rad(resolution_deg)), progress=False, force=force)
+    _WORKER.update(grid=grid, params=thesis_params(names=grid.names), static_truth=static_truth, force=force)
     if not static_truth:
         from cuffguard.modeltools.defaults import load_default_solver
         from cuffguard.modeltools.table_io import load_table
@@ -89,7 +92,7 @@ def _true_forces():
 
     # A fresh solver per game: its warm start carries the previous frame's working set, and a game must
     # depend on its seed only.
-    table, cols = _WORKER["table"], _WORKER["cols"]
+    table, cols, total = _WORKER["table"], _WORKER["cols"], _WORKER["force"] == "total"
     solver = RMRSolver(MuscleGeometry(table), ShoulderArm(table))
     stats = {"solves": 0, "failed": 0}
 
@@ -99,7 +102,8 @@ def _true_forces():
         if not r.ok or not np.all(np.isfinite(r.active_forces_n)):
             stats["failed"] += 1  # a failed frame falls back to the static grid at that pose
             return forces_at(grid, q)
-        return r.active_forces_n[cols]  # active force drives fatigue, as in live sessions
+        # Active force drives fatigue, as in live sessions, unless --fatigue-force total.
+        return (r.forces_n if total else r.active_forces_n)[cols]
 
     return forces, stats
 
@@ -184,7 +188,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--resolution-deg must lie in [0.5, 30]")
     versions = ["controller", "baseline"] if args.version == "both" else [args.version]
     # Build (or load) the grid once here, with a progress bar, so workers only read the cache.
-    load_or_build_grid(GridAxes.thesis(np.deg2rad(args.resolution_deg)), progress=True)
+    load_or_build_grid(GridAxes.thesis(np.deg2rad(args.resolution_deg)), progress=True, force=args.fatigue_force)
     tasks = [(case, v, args.balancer, _seed(args.seed, ci, k), args.max_duration_s, args.safety_stop)
              for ci, case in enumerate(cases) for v in versions for k in range(args.runs)]
     workers = max(1, args.workers or os.cpu_count() or 1)
@@ -192,13 +196,13 @@ def run(args: argparse.Namespace) -> int:
     bar = tqdm(total=len(tasks), desc="games", unit="game", file=sys.stderr)
     try:
         if workers == 1:
-            _init_worker(args.resolution_deg, args.static_truth)
+            _init_worker(args.resolution_deg, args.static_truth, args.fatigue_force)
             for t in tasks:
                 rows.append(_one(t))
                 bar.update()
         else:
             with ProcessPoolExecutor(workers, initializer=_init_worker,
-                                     initargs=(args.resolution_deg, args.static_truth)) as pool:
+                                     initargs=(args.resolution_deg, args.static_truth, args.fatigue_force)) as pool:
                 for r in pool.map(_one, tasks, chunksize=1):
                     rows.append(r)
                     bar.update()
@@ -206,6 +210,7 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
     result = summarise(rows, cases, versions, args.balancer)
     result["truth"] = "static grid (interpolated)" if args.static_truth else "RMR solver along the path"
+    result["fatigue_force"] = args.fatigue_force
     if args.json:
         print(json.dumps(result, indent=2))
     else:

@@ -164,7 +164,8 @@ def predictive_balance(
         # guard_s there; offered regions must be reachable through them (see the module docstring).
         safe = valid & (p_n * config.guard_s <= max(z[n], 0.0) + config.margin) & (
             p_m * config.guard_s <= max(z[m], 0.0) + config.margin)
-        reach = reachable_from(safe, anchor)
+        if (valid & ~safe).any():  # early in a game every pose is safe: nothing to restrict, skip the labelling
+            reach = reachable_from(safe, anchor)
     for widened in range(config.max_widen + 1):
         if overshoot is not None:
             # Early on a relative bound (feedback has time to correct), at the end an absolute one.

@@ -76,7 +76,7 @@ def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, in
         keep &= sizes >= drop_smaller_than
     if anchor is not None and nearest_everywhere:
         chosen = _nearest_labels(labels, anchor[1:], sizes, anchor_min_cells)
-        keep[ids[np.isin(layer_of[1:], np.flatnonzero(chosen))]] = False
+        keep[ids[chosen[layer_of[1:]] > 0]] = False
         keep[chosen[chosen > 0]] = True
     elif anchor is not None:
         own = _anchor_label(labels[anchor[0]], anchor[1:], sizes, anchor_min_cells)

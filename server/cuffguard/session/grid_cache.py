@@ -71,8 +71,15 @@ def _load(path: pathlib.Path, key: str) -> StaticForceGrid | None:
 def load_or_build_grid(axes: GridAxes | None = None, table_path: str | os.PathLike | None = None,
                        solver_options: object | None = None, groups: Mapping[str, tuple[str, ...]] | None = None,
                        directory: str | os.PathLike | None = None,
-                       progress: bool = True) -> tuple[StaticForceGrid, str]:
-    """The static force grid for the (default) table, from the cache or built now; returns (grid, key)."""
+                       progress: bool = True, force: str = "active") -> tuple[StaticForceGrid, str]:
+    """The static force grid for the (default) table, from the cache or built now; returns (grid, key).
+
+    ``force``: "active" (g·a, what drives fatigue; docs/validation.md "Which force drives fatigue") or
+    "total" (active + passive fibre force, the solver's muscle force as the thesis's Eq. 1 took it;
+    for the thesis-literal comparison runs of ``simulate --fatigue-force total``).
+    """
+    if force not in ("active", "total"):
+        raise ValueError(f"force must be 'active' or 'total', got {force!r}")
     from cuffguard.modeltools.defaults import load_default_solver
     from cuffguard.modeltools.table_io import load_table
     from cuffguard.muscles.groups import PROTECTED_GROUPS
@@ -82,7 +89,8 @@ def load_or_build_grid(axes: GridAxes | None = None, table_path: str | os.PathLi
     groups = dict(groups or PROTECTED_GROUPS)
     options = solver_options or RMROptions()
     table = load_table(table_path)
-    key = grid_key(table.content_hash, axes, groups, repr(options))
+    # The active grid keeps its key (existing caches stay valid); the total one gets its own.
+    key = grid_key(table.content_hash, axes, groups, repr(options) + ("" if force == "active" else "|total"))
     path = pathlib.Path(directory) if directory is not None else cache_dir()
     path = path / f"force-grid-{key[:24]}.npz"
     cached = _load(path, key) if path.exists() else None
@@ -95,7 +103,7 @@ def load_or_build_grid(axes: GridAxes | None = None, table_path: str | os.PathLi
 
         bar = tqdm(total=axes.size, desc="static force grid", unit="pose", file=sys.stderr)
     try:
-        grid = build_static_grid(axes, lambda poses: static_forces(solver, poses, active_only=True),
+        grid = build_static_grid(axes, lambda poses: static_forces(solver, poses, active_only=force == "active"),
                                  solver.geometry.names, groups, progress=bar.update if bar is not None else None)
     finally:
         if bar is not None:
