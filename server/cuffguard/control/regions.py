@@ -6,7 +6,8 @@ labelling (every allowed point is a core point and neighbours within one step ar
 so we label components with :func:`scipy.ndimage.label`: exact, deterministic, parameter-free and one
 C call for all layers at once (well under a millisecond on the default grid). Connectivity is 8-way
 within a layer (the player's dot moves diagonally too) and none across layers (each layer is its own
-game background).
+game background). :func:`reachable_from` labels across layers instead: which cells a player can reach
+from their own through a given set of cells (the predictive balancer's safe trips).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from scipy import ndimage
 # In-plane 8-connectivity, no links between layers (axis 0).
 _STRUCTURE = np.zeros((3, 3, 3), dtype=bool)
 _STRUCTURE[1] = True
+# Full 26-connectivity for the player's trips (:func:`reachable_from`): layer and plane change together.
+_STRUCTURE_3D = np.ones((3, 3, 3), dtype=bool)
 
 
 def _layer_of_labels(labels: NDArray[np.int32], n: int) -> NDArray[np.intp]:
@@ -97,9 +100,6 @@ def _nearest_labels(labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDA
     at = dist.argmin(axis=1)
     found = np.isfinite(dist[np.arange(n_layers), at])
     return np.where(found, labels.reshape(n_layers, -1)[np.arange(n_layers), at], 0)
-
-
-_STRUCTURE_3D = np.ones((3, 3, 3), dtype=bool)
 
 
 def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDArray[np.bool_] | None:
