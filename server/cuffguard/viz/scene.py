@@ -70,6 +70,9 @@ class ClientScene:
     def _build_scene(self) -> None:
         sc, g = self.client.scene, self.geom
         sc.set_up_direction("+z")
+        # No shadow pass: it doubles the rendering of every frame, and clinics without a GPU (and the
+        # headless browsers of the tests) render WebGL in software, at ~2 frames/s with it on a busy CPU.
+        sc.configure_default_lights(enabled=True, cast_shadow=False)
         sc.add_light_hemisphere("/light", intensity=0.9)
         self.root = sc.add_frame("/cg", show_axes=False, wxyz=_quat(sg.R_WORLD_P))
         dims, centre = sg.thorax_box(g)
