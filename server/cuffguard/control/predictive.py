@@ -109,6 +109,12 @@ def _playable(out: BalancerOutput, config: PredictiveConfig, cells: int | None =
     return int(out.allowed.sum(axis=(1, 2)).max()) >= (config.min_cells if cells is None else cells)
 
 
+def _slow(rate: NDArray[np.float64], need: float, margin: float, seconds: float) -> NDArray[np.bool_]:
+    """Poses where a group gains at most its remaining need (≥ 0) plus ``margin`` within ``seconds`` [s]
+    at ``rate`` [1/s]: the guard's test, shared by the exit guard, the catch-up guard and safe trips."""
+    return rate * seconds <= max(need, 0.0) + margin
+
+
 def predicted_overshoot(g_n: NDArray[np.float64], g_m: NDArray[np.float64], z_n: float, z_m: float,
                         sample_time_s: float) -> NDArray[np.float64]:
     """Overshoot [-] if the player held each pose until both groups crossed (inf where one cannot cross).
@@ -162,8 +168,7 @@ def predictive_balance(
     if config.safe_reach and anchor is not None:
         # Poses where neither group would gain more than its need (+ margin) while the player stays
         # guard_s there; offered regions must be reachable through them (see the module docstring).
-        safe = valid & (p_n * config.guard_s <= max(z[n], 0.0) + config.margin) & (
-            p_m * config.guard_s <= max(z[m], 0.0) + config.margin)
+        safe = valid & _slow(p_n, z[n], config.margin, config.guard_s) & _slow(p_m, z[m], config.margin, config.guard_s)
         if (valid & ~safe).any():  # early in a game every pose is safe: nothing to restrict, skip the labelling
             reach = reachable_from(safe, anchor)
     for widened in range(config.max_widen + 1):
@@ -174,7 +179,7 @@ def predictive_balance(
             if config.exit_guard:
                 # Whichever group arrives first, the player still has to leave the pose (reaction and
                 # exit, guard_s): neither may then gain more than what it needs plus the margin.
-                band &= (p_n * config.guard_s <= z[n] + margin) & (p_m * config.guard_s <= z[m] + margin)
+                band &= _slow(p_n, z[n], margin, config.guard_s) & _slow(p_m, z[m], margin, config.guard_s)
             if reach is not None and (band & reach).any():
                 band &= reach
             if band.any():
@@ -185,7 +190,7 @@ def predictive_balance(
                     return out
         # m is done, or no pose brings both in together: m rests (robustly) while n progresses; n must
         # not cross too fast either unless m is done (then n's crossing ends the game at once).
-        n_guard = p_n * (sample_time_s if z[m] <= 0 else config.guard_s) <= max(z[n], 0.0) + margin
+        n_guard = _slow(p_n, z[n], margin, sample_time_s if z[m] <= 0 else config.guard_s)
         # The resting group's margin widens only in the second half of the widening: letting it
         # fatigue "a little" while the player crosses black areas is what overshoots at the end.
         rest_margin = config.margin * config.widen_factor ** max(0, widened - config.max_widen // 2)

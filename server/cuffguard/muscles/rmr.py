@@ -173,16 +173,10 @@ class RMRSolver:
         self._solver.update(Px=scale * self._p_diag)
 
     def _bounds(self, dt_s: float | None) -> tuple[Array, Array]:
-        lo_abs, o = self.options.min_activation, self.options
-        if dt_s is None:
-            return np.full(self.n, lo_abs), np.ones(self.n)
-        if not (math.isfinite(dt_s) and dt_s > 0):
-            raise ValueError(f"dt_s must be positive seconds or None, got {dt_s}")
-        span = dt_s + self._since_ok_s
-        a = self._a_prev
-        hi = a + (1.0 - a) * (1.0 - math.exp(-span / o.tau_act_s))
-        lo = np.maximum(a * math.exp(-span / o.tau_deact_s), lo_abs)
-        return lo, np.maximum(hi, lo)
+        """Activation bounds (lo, hi) of the next frame as new arrays (:meth:`_bounds_into`)."""
+        lo, hi = np.empty(self.n), np.empty(self.n)
+        self._bounds_into(dt_s, lo, hi)
+        return lo, hi
 
     def solve(self, q: ArrayLike, qd: ArrayLike | None = None, qdd: ArrayLike | None = None,
               wrench_brace: ArrayLike | None = None, dt_s: float | None = None) -> RMRResult:
