@@ -27,6 +27,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.robotsim import iiwa, ik_batch, ik_srs
+from cuffguard.robotsim.patient import PatientParams
 
 THESIS_ROM_DEG = ((-80.0, 80.0), (0.0, 144.0), (-80.0, 90.0))
 POS_TOL_M = 2e-3
@@ -81,7 +82,7 @@ WRIST_RADIUS_M = 0.05  # joint 7 housing and flange (wrist centre → flange)
 #: The patient's own arm as capsules (assumed adult radii [m]): the upper arm GH → elbow, and the forearm
 #: plus hand from the elbow along the forearm (elbow flexed 90°, E's x axis).
 UPPER_ARM_RADIUS_M, FOREARM_RADIUS_M = 0.045, 0.04
-FOREARM_HAND_M = 0.2689 + 0.0862  # De Leva's mean male forearm + hand (robotsim.patient defaults)
+FOREARM_HAND_M = PatientParams().forearm_m + PatientParams().hand_m  # the virtual patient's forearm + hand
 _FLANGE_IN_7 = np.eye(4)
 _FLANGE_IN_7[2, 3] = iiwa.FLANGE_D_M
 
