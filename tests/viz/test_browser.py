@@ -4,7 +4,11 @@ and sees a non-blank canvas that changes when the patient moves the arm."""
 from __future__ import annotations
 
 import json
+import os
+import stat
 import tempfile
+import threading
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -20,13 +24,25 @@ GL_ARGS = ["--no-sandbox", "--use-gl=angle", "--use-angle=swiftshader", "--enabl
            "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
+def _niced(executable: str, directory: str) -> str:
+    """A wrapper that runs the browser at a lower priority: software WebGL can take every core, and
+    the server under test (its play socket, its 3D-view thread) must not starve behind it."""
+    wrapper = os.path.join(directory, "chromium-niced")
+    with open(wrapper, "w") as f:
+        f.write(f'#!/bin/sh\nexec nice -n 10 "{executable}" "$@"\n')
+    os.chmod(wrapper, os.stat(wrapper).st_mode | stat.S_IXUSR)
+    return wrapper
+
+
 @pytest.fixture(scope="module")
 def browser() -> Iterator:
     from playwright.sync_api import sync_playwright
 
-    with tempfile.TemporaryDirectory() as profile, sync_playwright() as pw:
-        context = pw.chromium.launch_persistent_context(profile, executable_path=chromium_path(), headless=True,
-                                                        args=GL_ARGS, viewport={"width": 1100, "height": 800})
+    with tempfile.TemporaryDirectory() as profile, tempfile.TemporaryDirectory() as bin_dir, \
+            sync_playwright() as pw:
+        context = pw.chromium.launch_persistent_context(profile, executable_path=_niced(chromium_path(), bin_dir),
+                                                        headless=True, args=GL_ARGS,
+                                                        viewport={"width": 1100, "height": 800})
         try:
             yield context
         finally:
@@ -49,6 +65,46 @@ _READ_CANVAS = """() => {
 def _pixels(frame) -> np.ndarray | None:
     values = frame.evaluate(_READ_CANVAS)
     return None if values is None else np.asarray(values, dtype=float).reshape(120, 160)
+
+
+class _Patient(threading.Thread):
+    """The patient's play socket in a thread of its own: it reads every game frame (an unread socket
+    stops answering keepalive pings and is dropped) and sweeps the laptop pointer back and forth
+    across the board, so the arm keeps moving however slowly the canvas is drawn."""
+
+    def __init__(self, url: str) -> None:
+        super().__init__(name="patient", daemon=True)
+        self.url = url
+        self.player_xy: list[list[float]] = []
+        self.frames = 0
+        self.error: BaseException | None = None
+        self._halt = threading.Event()
+
+    def run(self) -> None:
+        try:
+            with connect(self.url) as play:
+                k, next_move = 0, 0.0
+                while not self._halt.is_set():
+                    if time.monotonic() >= next_move:  # a sweep of 25 steps up and across, then back
+                        s = k % 50 if k % 50 < 25 else 49 - k % 50
+                        play.send(json.dumps({"type": "pointer", "xy": [-0.2 + 0.06 * s, 0.3 + 0.05 * s]}))
+                        k, next_move = k + 1, time.monotonic() + 0.08
+                    try:
+                        msg = json.loads(play.recv(timeout=0.05))
+                    except TimeoutError:
+                        continue
+                    if msg.get("type") == "play_frame":
+                        self.frames += 1
+                        self.player_xy.append(msg["player_xy"])
+        except BaseException as exc:  # reported by the test, not lost in the thread
+            self.error = exc
+
+    def stop(self) -> None:
+        self._halt.set()
+        self.join(timeout=10)
+
+    def state(self) -> str:
+        return f"{self.frames} game frames, last player_xy {self.player_xy[-1:]}, socket error {self.error!r}"
 
 
 @pytest.mark.browser
@@ -74,15 +130,24 @@ def test_live_page_shows_a_3d_view_that_moves_with_the_arm(viz_server, browser):
         return [px] if px is not None and px.std() > 8.0 and px.max() - px.min() > 60 else None  # not blank
 
     before = wait_for(rendered, timeout_s=180, interval_s=1.0, what="a non-blank WebGL canvas")[0]
-    with connect(f"ws://127.0.0.1:{viz_server.port}/api/v1/play/{token}") as play:
-        for k in range(25):  # drag the laptop pointer far across the board: the arm swings up and across
-            play.send(json.dumps({"type": "pointer", "xy": [-0.2 + 0.06 * k, 0.3 + 0.05 * k]}))
-            page.wait_for_timeout(80)
+    patient = _Patient(f"ws://127.0.0.1:{viz_server.port}/api/v1/play/{token}")
+    patient.start()
+    try:
+        def player_moved() -> bool:  # the server turned the pointer into arm motion
+            xy = np.asarray(patient.player_xy, float).reshape(-1, 2)
+            return len(xy) > 1 and float(np.ptp(xy, axis=0).max()) > 0.1
+
+        wait_for(player_moved, timeout_s=120, interval_s=0.5,
+                 what=f"the game to move the player with the pointer ({patient.state()})")
 
         def moved() -> float | None:
             px = _pixels(frame)
             diff = 0.0 if px is None else float(np.abs(px - before).mean())
             return diff if diff > 0.5 else None
 
-        wait_for(moved, timeout_s=120, interval_s=1.0, what="the canvas to change as the arm moves")
+        wait_for(moved, timeout_s=180, interval_s=1.0,
+                 what=f"the canvas to change as the arm moves (the player did move: {patient.state()})")
+        assert patient.error is None, patient.state()
+    finally:
+        patient.stop()
     page.close()
