@@ -9,7 +9,7 @@ import pytest
 from cuffguard.adapters.kuka_sim import KukaSimConfig
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.robotsim import iiwa, reach
-from cuffguard.robotsim.config import DEFAULT_PLACEMENT, PLACEMENTS, SimConfig
+from cuffguard.robotsim.config import DEFAULT_PLACEMENT, LAB_PLACEMENT, PLACEMENTS, SimConfig
 from cuffguard.robotsim.simulator import Simulator, brace_geometry
 
 ALONG_HUMERUS = iiwa.brace_mount_rotation(0.0, -np.pi / 2, 0.0)
@@ -62,11 +62,13 @@ def test_bad_mounts_are_rejected(kwargs: dict, match: str) -> None:
 
 def test_the_default_tool_is_the_default_placements_mount_everywhere() -> None:
     cfg, lab = SimConfig(), ra.BraceGeometry()
-    assert PLACEMENTS[DEFAULT_PLACEMENT].tool() == cfg.tool == iiwa.Tool()
+    assert PLACEMENTS[DEFAULT_PLACEMENT].tool() == cfg.tool
     assert KukaSimConfig(id="k").sim_config().tool == cfg.tool
-    geom = brace_geometry(cfg)
+    assert PLACEMENTS[LAB_PLACEMENT].tool() == iiwa.Tool()  # the lab's lateral mount: BraceGeometry's defaults
+    facing = brace_geometry(SimConfig(tool=iiwa.Tool(), shoulder_pos=lab.shoulder_pos, shoulder_rot=lab.shoulder_rot,
+                                      gravity_base=lab.gravity_base))
     for name in ("brace_in_flange_rot", "brace_in_flange_pos", "sensor_in_flange_pos", "brace_com_in_sensor"):
-        np.testing.assert_allclose(getattr(lab, name), getattr(geom, name), atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(getattr(lab, name), getattr(facing, name), atol=1e-9, err_msg=name)
 
 
 @pytest.mark.parametrize("name", sorted(PLACEMENTS))

@@ -7,7 +7,7 @@ import pinocchio as pin
 
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.robotsim import iiwa, ik_batch, ik_srs, placement
-from cuffguard.robotsim.config import DEFAULT_PLACEMENT, PLACEMENTS, SimConfig
+from cuffguard.robotsim.config import DEFAULT_PLACEMENT, LAB_PLACEMENT, PLACEMENTS, SimConfig
 from cuffguard.robotsim.reach import reachability, thesis_test_poses
 
 
@@ -48,14 +48,16 @@ def test_closed_form_ik_recovers_poses_exactly() -> None:
     assert np.isnan(out_of_reach).all()
 
 
-def test_server_default_set_up_is_the_simulators() -> None:
-    """The server converts flange poses with BraceGeometry's defaults: they must be the simulator's."""
+def test_lab_defaults_are_the_facing_set_up_and_the_simulator_defaults_its_default_placement() -> None:
+    """BraceGeometry's defaults (for a robot that reports no set-up) are the lab's upright, facing
+    robot; the simulator's defaults are DEFAULT_PLACEMENT's, which it reports to the server itself."""
     cfg, lab = SimConfig(), ra.BraceGeometry()
-    np.testing.assert_allclose(lab.shoulder_rot, PLACEMENTS[DEFAULT_PLACEMENT].arrays()[0], atol=1e-9)
-    np.testing.assert_allclose(lab.shoulder_pos, PLACEMENTS[DEFAULT_PLACEMENT].arrays()[1], atol=1e-9)
-    np.testing.assert_allclose(lab.gravity_base, PLACEMENTS[DEFAULT_PLACEMENT].arrays()[2], atol=1e-9)
-    assert (cfg.shoulder_rot, cfg.shoulder_pos) == (lab.shoulder_rot, lab.shoulder_pos)
-    assert cfg.gravity_base == lab.gravity_base
+    lab_arrays, sim_arrays = PLACEMENTS[LAB_PLACEMENT].arrays(), PLACEMENTS[DEFAULT_PLACEMENT].arrays()
+    for got, want in zip((lab.shoulder_rot, lab.shoulder_pos, lab.gravity_base), lab_arrays, strict=True):
+        np.testing.assert_allclose(got, want, atol=1e-9)
+    for got, want in zip((cfg.shoulder_rot, cfg.shoulder_pos, cfg.gravity_base), sim_arrays, strict=True):
+        np.testing.assert_allclose(got, want, atol=1e-12)
+    assert cfg.tool == PLACEMENTS[DEFAULT_PLACEMENT].tool()
 
 
 def test_placements_keep_the_patient_upright() -> None:

@@ -9,11 +9,13 @@ from scipy.linalg import expm
 
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.robotsim.bot import WanderBot
-from cuffguard.robotsim.iiwa import Q_LIMIT, QD_LIMIT, TAU_LIMIT
+from cuffguard.robotsim.iiwa import Q_LIMIT, QD_LIMIT, TAU_LIMIT, Tool
 from cuffguard.robotsim.simulator import SimConfig, Simulator, brace_geometry
 
 # A set-up with the arm well inside its joint ranges, so the linear analysis below applies.
-FREE = dict(patient=None, start_angles=tuple(np.radians([30.0, 60.0, 10.0])), shoulder_pos=(0.8, -0.2, 0.7))
+#: No patient, an upright robot facing the shoulder (the lab's rotation and lateral brace mount).
+FREE = dict(patient=None, start_angles=tuple(np.radians([30.0, 60.0, 10.0])), shoulder_pos=(0.8, -0.2, 0.7),
+            shoulder_rot=ra.DEFAULT_SHOULDER_ROT, gravity_base=ra.DEFAULT_GRAVITY_BASE, tool=Tool())
 
 
 def _linear_step(sim: Simulator, dx: np.ndarray, n: int) -> np.ndarray:
@@ -101,13 +103,15 @@ def test_static_wrench_is_the_uncompensated_arm_and_brace_load() -> None:
     assert np.linalg.norm(gravity_moment) > 3.0  # N·m: a real load, not a trivial zero
     # The sensor carries the brace's weight plus part of the arm's, never more than both.
     _, r_bf = ra._pose(snap.flange_pose)
-    lift = -(r_bf @ snap.wrench[:3])[2]
+    down = np.asarray(geom.gravity_base) / np.linalg.norm(geom.gravity_base)  # the base need not be upright
+    lift = float((r_bf @ snap.wrench[:3]) @ down)
     arm_mass = sum(sim.model.inertias[j].mass for j in range(8, 11))
     assert 9.81 * cfg.tool.brace_mass_kg < lift < 9.81 * (cfg.tool.brace_mass_kg + arm_mass)
 
 
 def test_joint_limits_speeds_and_torques_hold_while_the_bot_plays() -> None:
-    sim = Simulator(SimConfig(seed=5), intent=WanderBot(seed=5, start=np.asarray(SimConfig().start_angles)))
+    start = ra.thorax_angles_to_model_q(SimConfig().start_angles)  # the bot moves in model coordinates
+    sim = Simulator(SimConfig(seed=5), intent=WanderBot(seed=5, start=start))
     worst_q = worst_v = worst_tau = 0.0
     for _ in range(40):
         sim.run_until(sim.t + 0.25)

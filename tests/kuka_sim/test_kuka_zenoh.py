@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import threading
@@ -13,7 +14,9 @@ import pytest
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.bus import codec, keys
 from cuffguard.bus.connection import BusConfig, open_connection
-from cuffguard.bus.messages import PoseIntent, RobotCmd, RobotState
+from cuffguard.bus.messages import DeviceInfo, PoseIntent, RobotCmd, RobotState
+from cuffguard.robotsim.config import SimConfig, brace_geometry
+from cuffguard.session.device_setup import robot_setup
 from tests.conftest import free_port
 from tests.helpers import stop_process, wait_for
 
@@ -64,15 +67,22 @@ def test_adapter_publishes_decodable_states_at_rate_and_obeys_the_heartbeat() ->
             assert codec.array(msg, "q").shape == (7,) and codec.array(msg, "wrench").shape == (6,)
             pose = codec.array(msg, "flange_pose")
             assert np.linalg.norm(pose[3:]) == pytest.approx(1.0)
-            assert np.all(np.isfinite(ra.flange_to_angles(pose, ra.BraceGeometry())))
+            # The adapter says where its patient sits; the server reads its flange poses with that set-up.
+            replies = list(session.get(keys.key("info", device), timeout=5.0))
+            info = codec.decode(replies[0].ok.payload.to_bytes(), DeviceInfo)
+            geom = robot_setup(json.loads(info.setup))
+            np.testing.assert_allclose(geom.shoulder_pos, brace_geometry(SimConfig()).shoulder_pos, atol=1e-12)
+            np.testing.assert_allclose(geom.brace_in_flange_rot, brace_geometry(SimConfig()).brace_in_flange_rot,
+                                       atol=1e-12)
+            assert np.all(np.isfinite(ra.flange_to_angles(pose, geom)))
             assert msg.mode == "impedance" and msg.heartbeat_ok
             assert session.liveliness().get(keys.key("alive", device))  # token is up
 
             # Intent from the input topic moves the arm.
-            se0 = ra.flange_to_angles(pose, ra.BraceGeometry())[1]
+            se0 = ra.flange_to_angles(pose, geom)[1]
             intent = codec.encode(codec.new(PoseIntent, seq=0, angles=np.radians([30.0, 75.0, 10.0]), source="test"))
             wait_for(lambda: (input_pub.put(intent), ra.flange_to_angles(
-                codec.array(latest(), "flange_pose"), ra.BraceGeometry())[1] > se0 + np.radians(15))[1],
+                codec.array(latest(), "flange_pose"), geom)[1] > se0 + np.radians(15))[1],
                 timeout_s=20, interval_s=0.05, what="the arm to follow the input intent")
 
             # Supervised: heartbeats at 20 Hz, then silence → compliant hold, said in the state.

@@ -64,3 +64,27 @@ def test_the_set_up_a_device_reports_is_used_and_a_malformed_one_ignored() -> No
     assert reported_setup(_device('{"shoulder_pos": [1, 2]}')) == {}  # wrong shape: refused, not guessed
     assert reported_setup(_device('{"bogus": 1}')) == {}
     assert reported_setup(_device("{not json")) == {}
+
+
+def test_the_live_preview_reads_a_robot_with_its_reported_set_up_and_not_before_its_info() -> None:
+    """The device page's angles: none until the robot's info has arrived (a flange pose means nothing
+    without the set-up), then the reported set-up's, not the lab defaults'."""
+    import json
+
+    from cuffguard.session.device_hub import DeviceState, Received
+    from cuffguard.session.device_setup import device_state_payload
+
+    setup = robot_setup({"shoulder_pos": [0.6, -0.5, 0.4]}, humerus_m=0.28)
+    theta = np.array([0.4, 1.0, 0.2])
+    latest = Received(_state(angles_to_flange(theta, setup)), 0.0)
+
+    def payload(text: str, info_seen: bool) -> dict:
+        state = DeviceState("kuka", "robot", "kuka-sim", True, True, latest, 0.0, text, info_seen)
+        out = device_state_payload(state)
+        assert out is not None
+        return out
+
+    assert payload("", info_seen=False)["angles_rad"] is None
+    np.testing.assert_allclose(payload(json.dumps(setup_json(setup)), info_seen=True)["angles_rad"], theta, atol=1e-9)
+    lab = payload("", info_seen=True)["angles_rad"]  # a robot that reports no set-up: the lab defaults
+    np.testing.assert_allclose(lab, angles_of(latest.msg, robot_setup()), atol=1e-12)

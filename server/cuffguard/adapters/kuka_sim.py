@@ -21,6 +21,7 @@ import msgspec
 import numpy as np
 
 from cuffguard.adapters.base import Adapter, AdapterConfig, register
+from cuffguard.biomech import robot_angles as ra
 from cuffguard.bus import codec
 from cuffguard.bus.messages import DeviceInfo, PoseIntent, RobotCmd, RobotState
 from cuffguard.robotsim import bot, script
@@ -54,13 +55,13 @@ class KukaSimConfig(AdapterConfig):
         "help": "start in compliant hold until the first heartbeat (default: run unsupervised until one arrives)"})
     stiffness_trans: float = field(default=300.0, metadata={"help": "translational stiffness [N/m]"})
     stiffness_rot: float = field(default=10.0, metadata={"help": "rotational stiffness [N·m/rad]"})
-    shoulder_pos: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.shoulder_pos), metadata={
+    shoulder_pos: str = field(default=",".join(f"{v:.15g}" for v in _DEFAULT.shoulder_pos), metadata={
         "help": "patient's right GH centre in the robot base, x,y,z [m] (default: the default placement)"})
     shoulder_yaw_deg: float = field(default=_DEFAULT.patient_yaw_deg, metadata={
         "help": "patient's turn about the vertical from facing the robot [deg]"})
-    mount_rpy_deg: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.mount_rpy_deg), metadata={
+    mount_rpy_deg: str = field(default=",".join(f"{v:.15g}" for v in _DEFAULT.mount_rpy_deg), metadata={
         "help": "robot base orientation in the room, roll,pitch,yaw [deg] (sets gravity in the base)"})
-    brace_mount: str = field(default=",".join(f"{v:g}" for v in _DEFAULT.brace_mount), metadata={
+    brace_mount: str = field(default=",".join(f"{v:.15g}" for v in _DEFAULT.brace_mount), metadata={
         "help": "brace on the flange: approach azimuth,elevation,roll [deg],shift x,y [m] (0,0,0,0,0 = lateral)"})
 
     def __post_init__(self) -> None:
@@ -100,7 +101,7 @@ class KukaSimAdapter(Adapter):
         sim_cfg = cfg.sim_config()
         intent: IntentSource
         if cfg.patient == "bot":
-            intent = bot.WanderBot(seed=cfg.seed, start=np.asarray(sim_cfg.start_angles))
+            intent = bot.WanderBot(seed=cfg.seed, start=ra.thorax_angles_to_model_q(sim_cfg.start_angles))
         elif cfg.patient == "input":
             intent = self._latest = LatestIntent()
             self.subscribe("input", PoseIntent, self._on_input)

@@ -63,15 +63,15 @@ def _reach() -> dict:
 
 
 def _sim_speed(sim_s: float, repeats: int) -> dict:
-    import numpy as np
 
+    from cuffguard.biomech import robot_angles as ra
     from cuffguard.robotsim.bot import WanderBot
     from cuffguard.robotsim.simulator import SimConfig, Simulator
 
     ratios, cpu_ratios, per_step = [], [], []
     for r in range(max(1, repeats)):
         cfg = SimConfig(seed=r)
-        sim = Simulator(cfg, intent=WanderBot(seed=r, start=np.asarray(cfg.start_angles)))
+        sim = Simulator(cfg, intent=WanderBot(seed=r, start=ra.thorax_angles_to_model_q(cfg.start_angles)))
         n = round(sim_s / cfg.dt)
         t0, c0 = time.perf_counter(), time.process_time()
         for k in range(n):

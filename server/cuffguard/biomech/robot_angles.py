@@ -49,9 +49,10 @@ from numpy.typing import ArrayLike, NDArray
 from cuffguard.biomech.model_angles import humerus_rotation_to_model_q, model_q_to_humerus_rotation
 
 _SE_SINGULAR = 1e-9
-#: Default set-up: patient facing the robot (P's x = −x_B, y = z_B, z = y_B), right GH centre 0.7 m in
-#: front of the robot base, 0.55 m to the robot's right (−y_B) and 0.35 m above its mounting plane
-#: (= ``robotsim.config.PLACEMENTS[DEFAULT_PLACEMENT]``; tests/kuka_sim check they agree).
+#: The lab's default set-up, for a robot that does not report its own: patient facing an upright robot
+#: (P's x = −x_B, y = z_B, z = y_B), right GH centre 0.7 m in front of the robot base, 0.55 m to the
+#: robot's right (−y_B) and 0.35 m above its mounting plane, brace on the lateral mount
+#: (= ``robotsim.config.PLACEMENTS[LAB_PLACEMENT]``; tests/kuka_sim check they agree).
 DEFAULT_SHOULDER_ROT = ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 1.0, 0.0))
 DEFAULT_SHOULDER_POS = (0.70, -0.55, 0.35)
 DEFAULT_GRAVITY_BASE = (0.0, 0.0, -9.81)

@@ -62,20 +62,33 @@ MOUNT_SEARCHED_POS = (0.0511, -0.5184, 0.7343)
 MOUNT_SEARCHED_YAW = 98.0205
 MOUNT_SEARCHED_RPY = (118.2687, -19.19, 0.0)
 MOUNT_SEARCHED_BRACE = (-26.1557, 63.2412, 145.248, 0.0822, 0.1032)
-#: Named placements; the default is ``facing``: patient facing an upright robot, GH 0.7 m in front,
-#: 0.55 m to the robot's right, 0.35 m above the mounting plane (49 of the 125 thesis range-of-motion
-#: poses, 47 of 48 poses of the wandering bot's box). ``searched`` was chosen by differential
+#: Named placements. ``facing``: patient facing an upright robot, GH 0.7 m in front, 0.55 m to the
+#: robot's right, 0.35 m above the mounting plane, brace on the lateral mount (49 of the 125 thesis
+#: range-of-motion poses, 44 of the wandering bot's 48 box poses); it is the lab set-up that
+#: :class:`~cuffguard.biomech.robot_angles.BraceGeometry`'s defaults describe (:data:`LAB_PLACEMENT`),
+#: the fallback for a robot that does not report its set-up. ``searched`` was chosen by differential
 #: evolution over GH position, patient yaw and mount roll/pitch for the fraction of the 125 poses the
 #: robot reaches with a 100 N margin (:mod:`cuffguard.robotsim.reach`): 80 of 125 (0.64), but only
-#: 36 of the bot's 48 — so it is not the default; select it with the adapter's options (docs/kuka-sim.md).
-#: ``mount_searched`` (above) reaches more but not the 95 % of issue 12, so the default stays ``facing``.
+#: 36 of the bot's 48. ``mount_searched`` (above) reaches the most, 102 of 125 and 47 of 48, so it
+#: is the simulator's default (:data:`DEFAULT_PLACEMENT`); the simulated robot reports it to the
+#: server in its ``info`` (``DeviceInfo.setup``), which the server uses over the lab defaults.
 PLACEMENTS: dict[str, Placement] = {
     "searched": Placement(shoulder_pos=SEARCHED_POS, patient_yaw_deg=SEARCHED_YAW, mount_rpy_deg=SEARCHED_RPY),
     "facing": Placement(shoulder_pos=(0.70, -0.55, 0.35)),
     "mount_searched": Placement(shoulder_pos=MOUNT_SEARCHED_POS, patient_yaw_deg=MOUNT_SEARCHED_YAW,
                                 mount_rpy_deg=MOUNT_SEARCHED_RPY, brace_mount=MOUNT_SEARCHED_BRACE),
 }
-DEFAULT_PLACEMENT = "facing"
+DEFAULT_PLACEMENT = "mount_searched"
+LAB_PLACEMENT = "facing"
+
+
+def _default_arrays() -> tuple[tuple, tuple, tuple]:
+    """(R_BP, p_BP [m], gravity in B [m/s²]) of :data:`DEFAULT_PLACEMENT`, as the tuples SimConfig holds."""
+    r, p, g = PLACEMENTS[DEFAULT_PLACEMENT].arrays()
+    return tuple(map(tuple, r)), tuple(p), tuple(g)
+
+
+_DEFAULT_ROT, _DEFAULT_POS, _DEFAULT_GRAVITY = _default_arrays()
 
 
 @dataclass(frozen=True)
@@ -92,10 +105,11 @@ class Coupling:
 class SimConfig:
     dt: float = 1e-3
     seed: int = 0
-    tool: iiwa.Tool = field(default_factory=iiwa.Tool)
-    shoulder_pos: tuple = ra.DEFAULT_SHOULDER_POS  # = PLACEMENTS[DEFAULT_PLACEMENT] (tests/kuka_sim check)
-    shoulder_rot: tuple = ra.DEFAULT_SHOULDER_ROT
-    gravity_base: tuple = ra.DEFAULT_GRAVITY_BASE
+    #: The set-up: tool (with its brace mount) and P in B, by default :data:`DEFAULT_PLACEMENT`'s.
+    tool: iiwa.Tool = field(default_factory=lambda: PLACEMENTS[DEFAULT_PLACEMENT].tool())
+    shoulder_pos: tuple = _DEFAULT_POS
+    shoulder_rot: tuple = _DEFAULT_ROT
+    gravity_base: tuple = _DEFAULT_GRAVITY
     patient: PatientParams | None = field(default_factory=PatientParams)
     coupling: Coupling = field(default_factory=Coupling)
     stiffness: tuple = (300.0, 300.0, 300.0, 10.0, 10.0, 10.0)

@@ -30,9 +30,9 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from cuffguard.biomech import robot_angles as ra
-from cuffguard.robotsim import iiwa, ik_batch, ik_srs
+from cuffguard.robotsim import iiwa, ik_batch, ik_srs, reach
 from cuffguard.robotsim.config import Coupling, SimConfig, brace_geometry
-from cuffguard.robotsim.impedance import SetpointTracker, check_gains, impedance_torque, null_projector
+from cuffguard.robotsim.impedance import NullSpaceGains, SetpointTracker, check_gains, impedance_torque, null_projector
 from cuffguard.robotsim.patient import IntentSource, Muscles, build_arm
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -77,25 +77,35 @@ def _pose7(pose: pin.SE3) -> NDArray:
     return np.concatenate([pose.translation, quat])
 
 
-def _start_ik(robot: iiwa.IiwaModel, tool: iiwa.Tool, target: pin.SE3) -> tuple[NDArray, float]:
-    """Start configuration: the multi-start IK of :mod:`ik_batch` (widest joint-limit margin among the
-    converged starts), polished by :func:`iiwa.solve_ik`; if that misses (brace mounts the fixed starts do
-    not suit), the closed-form solution (:mod:`ik_srs`) ≥ 10° inside the limits nearest mid-range
-    (Σ (q/q_max)², so no joint starts near a limit it would drift into). Returns (q, pose error norm)."""
+def null_space_energy(q: NDArray, ns: NullSpaceGains) -> NDArray:
+    """Potential [J] of the null-space torques at joint angles ``q`` (..., 7): the posture springs plus
+    the soft-limit springs (:func:`~cuffguard.robotsim.impedance.impedance_torque`)."""
+    over = np.maximum(np.abs(q) - ns.soft_limit, 0.0)
+    return 0.5 * np.sum(ns.posture_stiffness * q ** 2 + ns.k_limit * over ** 2, axis=-1)
+
+
+def _start_ik(robot: iiwa.IiwaModel, tool: iiwa.Tool, target: pin.SE3, ns: NullSpaceGains,
+              r_bp: NDArray, p_bp: NDArray) -> tuple[NDArray, float]:
+    """Start configuration: of the closed-form solutions (:mod:`ik_srs`, all branches, 5° swivel steps)
+    inside the joint limits and clear of the patient's body (:func:`reach.collides`; P in B = ``r_bp``,
+    ``p_bp``), the one at the least null-space energy — where the null-space controller
+    would take the arm anyway, so the robot does not swing its elbow round after the start — polished
+    by :func:`iiwa.solve_ik`. Otherwise the multi-start IK of :mod:`ik_batch` (widest joint-limit
+    margin among the converged starts). Returns (q, pose error norm)."""
+    cand = ik_srs.brace_ik(target.rotation[None], target.translation[None], tool, 72)[0]
+    inside = np.all(np.abs(cand) < iiwa.Q_LIMIT - np.radians(1.0), axis=1)  # NaN rows are not inside
+    if inside.any():
+        inside[inside] = ~reach.collides(cand[inside], r_bp, p_bp)
+    if inside.any():
+        energy = np.where(inside, null_space_energy(np.nan_to_num(cand), ns), np.inf)
+        q, err = iiwa.solve_ik(robot, target, cand[int(np.argmin(energy))])
+        if err <= 1e-3:
+            return q, err
     qs, pos_err, rot_err = ik_batch.solve(target.rotation[None], target.translation[None], tool, n_seeds=16)
     good = (pos_err[0] < 1e-3) & (rot_err[0] < 1e-3)
     margins = np.min(iiwa.Q_LIMIT - np.abs(qs[0]), axis=1)
     k = int(np.argmax(np.where(good, margins, -np.inf))) if good.any() else int(np.argmin(pos_err[0] + rot_err[0]))
-    q, err = iiwa.solve_ik(robot, target, qs[0, k])
-    if err <= 1e-3:
-        return q, err
-    cand = ik_srs.brace_ik(target.rotation[None], target.translation[None], tool, 72)[0]
-    spread = np.nan_to_num(np.sum((cand / iiwa.Q_LIMIT) ** 2, axis=1), nan=np.inf)
-    inside = np.all(np.abs(cand) < iiwa.Q_LIMIT - np.radians(10.0), axis=1)
-    if not inside.any():
-        return q, err
-    q2, err2 = iiwa.solve_ik(robot, target, cand[int(np.argmin(np.where(inside, spread, np.inf)))])
-    return (q2, err2) if err2 <= max(err, 1e-6) else (q, err)
+    return iiwa.solve_ik(robot, target, qs[0, k])
 
 
 class Simulator:
@@ -119,7 +129,7 @@ class Simulator:
         self._last_hb = -np.inf
         start = np.asarray(c.start_angles, dtype=float)
         self.target = self._brace_target(start)
-        q_robot, err = _start_ik(robot, c.tool, self.target)
+        q_robot, err = _start_ik(robot, c.tool, self.target, c.nullspace, self.r_bp, self.p_bp)
         if err > 1e-3:
             raise ValueError(f"start pose {np.degrees(start).round(1).tolist()}° is not reachable (IK error {err:.3g})")
         self.tracker.update(start, follow=False)

@@ -8,7 +8,8 @@ a waiting thread, and optionally calls a tiny ``notify`` (e.g. ``loop.call_soon_
 
 A device is ``online`` while its liveliness token exists and, once it has published, while its last
 sample is younger than :attr:`DeviceHub.silence_s`. Its ``kind``/``adapter`` come from the adapter's
-``info`` queryable, asked once when its token appears. :meth:`DeviceHub.send` puts a message on a
+``info`` queryable, asked when its token appears (and again, once a second, while it sends samples
+but no info has arrived). :meth:`DeviceHub.send` puts a message on a
 device's topic (``robot_cmd`` with congestion control BLOCK, others DROP).
 """
 
@@ -57,6 +58,11 @@ class DeviceState:
     latest: Received | None
     age_s: float | None
     setup: str = ""  # the set-up the adapter reported in its ``info`` (JSON object text, "" = none)
+    info_seen: bool = False  # whether the adapter's ``info`` has arrived (its set-up is known, or known empty)
+
+
+#: While a device sends samples but its ``info`` has not arrived, ask again at most this often [s].
+INFO_RETRY_S = 1.0
 
 
 class Subscription:
@@ -116,6 +122,8 @@ class DeviceRecord:
     kind: str = "unknown"
     adapter: str = ""
     setup: str = ""
+    info_seen: bool = False
+    info_asked: float = -float("inf")  # monotonic [s] of the last info query
     alive: bool = False
     last_seen: float | None = None  # wall clock [s] of the newest sample
     last_arrival: float | None = None  # monotonic [s] of the newest sample
@@ -187,8 +195,14 @@ class DeviceHub:
             rec.last_seen, rec.last_arrival = time.time(), now
             rec.arrivals.append(now)
             subs = tuple(self._subs.get(device_id, ()))
+            # A sample before the info's reply (or a lost query): ask again, so its set-up is not missed.
+            ask = not rec.info_seen and now - rec.info_asked >= INFO_RETRY_S
+            if ask:
+                rec.info_asked = now
         for sub in subs:
             sub._push(item)
+        if ask:
+            self._ask_info(device_id)
 
     def _on_alive(self, sample: zenoh.Sample) -> None:
         try:
@@ -211,7 +225,15 @@ class DeviceHub:
             except Exception:
                 log.exception("could not store the %s event of %s", event, device_id)
         if alive:
+            with self._lock:
+                self._record(device_id).info_asked = time.monotonic()
+            self._ask_info(device_id)
+
+    def _ask_info(self, device_id: str) -> None:
+        try:
             self.connection.get(keys.key("info", device_id), self._on_info, timeout=2.0)
+        except Exception:  # a closing session: the next sample asks again
+            log.debug("info query for %s failed", device_id, exc_info=True)
 
     def _on_info(self, reply: zenoh.Reply) -> None:
         if reply.ok is None:
@@ -223,7 +245,7 @@ class DeviceHub:
             return
         with self._lock:
             rec = self._record(info.device_id)
-            rec.kind, rec.adapter, rec.setup = info.kind, info.adapter, info.setup
+            rec.kind, rec.adapter, rec.setup, rec.info_seen = info.kind, info.adapter, info.setup, True
         if self.repo is not None:
             try:
                 self.repo.set_kind(info.device_id, info.kind, info.adapter)  # type: ignore[attr-defined]
@@ -299,7 +321,7 @@ class DeviceHub:
                 return None
             age = None if rec.last_arrival is None else now - rec.last_arrival
             return DeviceState(rec.id, rec.kind, rec.adapter, rec.alive, self._online(rec, now_wall), rec.latest, age,
-                               rec.setup)
+                               rec.setup, rec.info_seen)
 
     def listen(self, device_id: str, notify: Callable[[], None]) -> Callable[[], None]:
         """Call ``notify()`` (on a Zenoh thread: keep it tiny) after each new sample; returns the remover."""

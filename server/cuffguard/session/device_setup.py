@@ -9,6 +9,7 @@ It is per device and per session (a clinician places the patient), stored with t
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import time
@@ -83,6 +84,19 @@ def reported_setup(state: DeviceState | None) -> dict:
     return values
 
 
+@functools.lru_cache(maxsize=32)
+def _geometry_of_report(text: str) -> BraceGeometry:
+    return robot_setup(json.loads(text))
+
+
+def device_geometry(state: DeviceState | None) -> BraceGeometry:
+    """The brace geometry a device's frames are read with when no session says otherwise: its reported
+    set-up over the lab defaults (one geometry per distinct report, kept: the live preview calls this
+    for every frame)."""
+    values = reported_setup(state)
+    return _geometry_of_report(json.dumps(values, sort_keys=True)) if values else _DEFAULT
+
+
 def setup_json(geom: BraceGeometry) -> dict:
     """JSON-ready fields of a brace geometry (SI units)."""
     out = {}
@@ -115,9 +129,10 @@ def device_state_payload(state: DeviceState | None, setup: BraceGeometry | None 
         return None
     msg = None if state.latest is None else state.latest.msg
     angles = None
-    if msg is not None:
+    # A robot's flange poses mean nothing until its info says where it stands: no angles rather than wrong ones.
+    if msg is not None and not (isinstance(msg, RobotState) and setup is None and not state.info_seen):
         try:
-            a = angles_of(msg, setup)
+            a = angles_of(msg, setup or device_geometry(state))
             if a is None and isinstance(msg, Skeleton):  # camera devices: a stateless preview (issue 15)
                 from cuffguard.session.skeleton_preview import skeleton_preview_angles
                 a = skeleton_preview_angles(msg)
