@@ -68,6 +68,23 @@ def test_hand_lands_where_the_model_forward_kinematics_puts_it(q, model_arm):
         assert arm.elbow[1] < -0.95 * geom.upper_arm_m and arm.hand[0] - arm.elbow[0] > 0.4
 
 
+def test_the_simulators_default_mount_is_posed_from_a_cold_start_at_every_bot_pose():
+    """Stored robot samples carry no joints: the view finds them by IK. With the simulator's default set-up
+    (robot hung from above, brace on a bracket) the local IK from its fixed start misses some poses, so the
+    closed form seeds it; the brace must land on the drawn elbow at all 48 poses of the bot's box."""
+    from cuffguard.robotsim.config import SimConfig, brace_geometry
+    from cuffguard.robotsim.reach import bot_box_poses
+
+    g = brace_geometry(SimConfig())
+    setup = sg.RobotSetup(shoulder_rot=g.shoulder_rot, shoulder_pos=g.shoulder_pos,
+                          brace_in_flange_rot=g.brace_in_flange_rot, brace_in_flange_pos=g.brace_in_flange_pos)
+    geom = sg.SceneGeometry(upper_arm_m=g.humerus_m, robot=setup)
+    kin = sg.RobotKinematics(setup)
+    for pose in bot_box_poses():
+        pts = kin.points(kin.joints_for_pose(pose, geom.upper_arm_m))
+        assert np.linalg.norm(pts[-1] - sg.arm_pose(pose, geom).elbow) < 1e-3, pose
+
+
 @pytest.mark.parametrize("pose", [(0.5, 0.8, 0.1), (1.2, 1.0, -0.3), (0.2, 0.5, 0.4)])
 def test_robot_brace_lands_on_the_drawn_elbow(pose):
     """The iiwa posed by IK for the flange pose of ``angles_to_flange`` (published D-H kinematics) puts

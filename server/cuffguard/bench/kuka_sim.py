@@ -63,7 +63,6 @@ def _reach() -> dict:
 
 
 def _sim_speed(sim_s: float, repeats: int) -> dict:
-
     from cuffguard.biomech import robot_angles as ra
     from cuffguard.robotsim.bot import WanderBot
     from cuffguard.robotsim.simulator import SimConfig, Simulator

@@ -7,6 +7,7 @@ One :class:`~cuffguard.session.runner.SessionRunner` thread per running or pause
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 
@@ -23,6 +24,8 @@ from cuffguard.session.runner import SessionRunner
 from cuffguard.store.db import Database
 from cuffguard.store.samples import SampleRepository
 from cuffguard.store.sessions import SessionRecord, SessionRepository
+
+log = logging.getLogger(__name__)
 
 
 class SessionManager:
@@ -58,11 +61,17 @@ class SessionManager:
                 raise ValueError("this session needs a device")
             st = self.hub.latest(record.device_id)
             deadline = time.monotonic() + self.device_wait_s
-            while (st is None or not st.online) and time.monotonic() < deadline:
+            # A robot's set-up comes in its info: wait for that too, so the session does not start on
+            # the lab defaults while the reply is on its way.
+            while (st is None or not st.online or (record.mode == "robot" and not st.info_seen)) \
+                    and time.monotonic() < deadline:
                 time.sleep(0.1)
                 st = self.hub.latest(record.device_id)
             if st is None or not st.online:
                 raise ValueError(f"device {record.device_id!r} is not online")
+            if record.mode == "robot" and not st.info_seen:
+                log.warning("device %s sent no info: session %s uses the lab's default robot set-up",
+                            record.device_id, record.id)
         if not self.models.wait(self.models_timeout_s):
             raise ValueError("the muscle models are still loading; try again in a moment")
         if not record.models:

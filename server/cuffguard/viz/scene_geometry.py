@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.biomech import robot_angles as ra
 from cuffguard.biomech.model_angles import REFERENCE_FRAME, model_q_to_humerus_rotation
-from cuffguard.robotsim import iiwa
+from cuffguard.robotsim import iiwa, ik_srs
 
 Array = NDArray[np.float64]
 
@@ -202,8 +202,27 @@ class RobotKinematics:
         p, (w, x, y, z) = target7[:3], target7[3:]
         target = pin.SE3(pin.Quaternion(w, x, y, z).toRotationMatrix(), p)
         start = _IK_START if q0 is None else np.asarray(q0, dtype=float)
-        q, _ = iiwa.solve_ik(self._robot, target, start, frame=self._robot.flange, iters=100)
+        q, err = iiwa.solve_ik(self._robot, target, start, frame=self._robot.flange, iters=100)
+        if err > 1e-3:  # a start the local IK cannot get from (mounts unlike the lab's): the closed form
+            near = self._closed_form_start(target, None if q0 is None else start)
+            if near is not None:
+                q2, err2 = iiwa.solve_ik(self._robot, target, near, frame=self._robot.flange, iters=100)
+                q = q2 if err2 < err else q
         return q
+
+    @staticmethod
+    def _closed_form_start(flange: pin.SE3, q0: Array | None) -> Array | None:
+        """Of the closed-form solutions (:mod:`ik_srs`) for a flange pose inside the joint limits, the one
+        nearest ``q0`` (or, without one, nearest mid-range); None if there is none."""
+        rot = np.asarray(flange.rotation)
+        wrist = np.asarray(flange.translation) - rot @ np.array([0.0, 0.0, iiwa.FLANGE_D_M])  # link 7's origin
+        cand = ik_srs.solve(rot[None], wrist[None], 72)[0]
+        inside = np.all(np.abs(cand) < iiwa.Q_LIMIT - np.radians(1.0), axis=1)
+        if not inside.any():
+            return None
+        ref = np.zeros(iiwa.N_JOINTS) if q0 is None else q0
+        cost = np.sum(((cand[inside] - ref) / iiwa.Q_LIMIT) ** 2, axis=1)
+        return cand[inside][int(np.argmin(cost))]
 
 
 def layer_radius(layer: int, highlight: int, geom: SceneGeometry) -> float:

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# Six robot sessions back to back on one server and one `kuka-sim --patient input`, played by
+# `patient-bot` seeds 3-8 (targets 0.10:0.10, predictive balancer); one JSON line per session.
+# Extra adapter options in KUKA_ARGS, e.g. the lab set-up (docs/kuka-sim.md):
+#   KUKA_ARGS="--shoulder-pos=0.7,-0.55,0.35 --shoulder-yaw-deg=0 --mount-rpy-deg=0,0,0 --brace-mount=0,0,0,0,0" docs/campaigns/robot-sessions.sh
+set -u
+cd "$(dirname "$0")/../.."
+CG=.venv/bin/cuffguard; PY=.venv/bin/python
+tmp=$(mktemp -d); pids=""
+trap 'for p in $pids; do kill $p 2>/dev/null; done; sleep 1; for p in $pids; do kill -9 $p 2>/dev/null; done; rm -rf $tmp' EXIT
+db=$tmp/live.db; ZP=17637; HP=18637
+printf 'correct-horse-battery\n' | $CG users create c@clinic.test --role clinician --password-stdin --db $db >/dev/null 2>&1
+$CG server --port $HP --listen tcp/127.0.0.1:$ZP --db $db >$tmp/server.log 2>&1 & pids="$pids $!"
+for i in $(seq 60); do curl -sf http://127.0.0.1:$HP/api/v1/health >/dev/null && break; sleep 0.25; done
+$CG adapter kuka-sim --id bar-kuka --patient input ${KUKA_ARGS:-} --connect tcp/127.0.0.1:$ZP >$tmp/kuka.log 2>&1 & pids="$pids $!"
+$PY - "$HP" "$CG" "$tmp" <<'PY'
+import json, subprocess, sys, time, httpx
+hp, cg, tmp = sys.argv[1], sys.argv[2], sys.argv[3]
+base = f"http://127.0.0.1:{hp}"
+c = httpx.Client(base_url=base + "/api/v1", timeout=20)
+r = c.post("/auth/login", json={"email": "c@clinic.test", "password": "correct-horse-battery"})
+c.headers["X-CSRF-Token"] = r.json().get("csrf_token", "")
+for _ in range(60):
+    if any(d["id"] == "bar-kuka" and d["online"] for d in c.get("/devices").json()): break
+    time.sleep(0.5)
+pid = c.post("/patients", json={"code": "LIVE-1", "side": "right", "sex": "male", "mass_kg": 75,
+                                "upper_arm_m": 0.28, "forearm_m": 0.26, "hand_m": 0.19}).json()["id"]
+for seed in range(3, 9):
+    cfg = {"patient_id": pid, "device_id": "bar-kuka", "mode": "robot",
+           "targets": {"infraspinatus": 0.10, "supraspinatus": 0.10}, "version": "controller",
+           "balancer": "predictive", "margin": 0.05, "max_duration_s": 300}
+    sid = c.post("/sessions", json=cfg).json()["id"]
+    token = c.post(f"/sessions/{sid}/join").json()["token"]
+    bot = subprocess.Popen([cg, "patient-bot", "--server", base, "--token", token, "--seed", str(seed)],
+                           stdout=subprocess.DEVNULL, stderr=open(f"{tmp}/bot{seed}.err", "w"))
+    time.sleep(2)
+    for _ in range(240):
+        r = c.post(f"/sessions/{sid}/start")
+        if r.status_code < 300: break
+        time.sleep(0.5)
+    t0 = time.time(); s = {}
+    while time.time() - t0 < 340:
+        s = c.get(f"/sessions/{sid}").json()
+        if s.get("state") in ("completed", "stopped", "safety_stop", "interrupted"): break
+        time.sleep(2)
+    try: bot.wait(timeout=30)
+    except subprocess.TimeoutExpired: bot.kill()
+    res = s.get("result") or {}
+    print(json.dumps({"seed": seed, "state": s.get("state"), "duration_s": res.get("duration_s"),
+                      "overshoot": res.get("overshoot"), "end_reason": res.get("end_reason")}), flush=True)
+PY
