@@ -58,7 +58,8 @@ def test_script_patient_is_checked_at_start_up(tmp_path) -> None:
 def test_the_brace_mount_option_reaches_the_simulator_and_the_reported_set_up() -> None:
     from cuffguard.robotsim.simulator import brace_geometry
 
-    place = PLACEMENTS["searched"]  # not the default placement: every option must reach the simulator
+    # A placement with another brace mount than the default's: every option must reach the simulator.
+    place = next(p for _, p in sorted(PLACEMENTS.items()) if p.tool() != SimConfig().tool)
     opts = KukaSimConfig(id="k", shoulder_pos=",".join(map(str, place.shoulder_pos)),
                          shoulder_yaw_deg=place.patient_yaw_deg, mount_rpy_deg=",".join(map(str, place.mount_rpy_deg)),
                          brace_mount=",".join(map(str, place.brace_mount)))
