@@ -164,11 +164,12 @@ def predictive_balance(
     r = z[n] / z[m] if z[m] > 0 else float("inf")
     tol, margin = config.tolerance, config.margin
     overshoot = predicted_overshoot(g_n, g_m, z[n], z[m], sample_time_s) if z[m] > 0 else None
+    # Poses where neither group would gain more than its need (+ margin) while the player stays guard_s
+    # there: the exit guard at the unwidened margin, and the cells safe trips may cross.
+    slow_both = _slow(p_n, z[n], margin, config.guard_s) & _slow(p_m, z[m], margin, config.guard_s)
     reach = None
     if config.safe_reach and anchor is not None:
-        # Poses where neither group would gain more than its need (+ margin) while the player stays
-        # guard_s there; offered regions must be reachable through them (see the module docstring).
-        safe = valid & _slow(p_n, z[n], config.margin, config.guard_s) & _slow(p_m, z[m], config.margin, config.guard_s)
+        safe = valid & slow_both  # offered regions must be reachable through these (module docstring)
         if (valid & ~safe).any():  # early in a game every pose is safe: nothing to restrict, skip the labelling
             reach = reachable_from(safe, anchor)
     for widened in range(config.max_widen + 1):
@@ -179,7 +180,8 @@ def predictive_balance(
             if config.exit_guard:
                 # Whichever group arrives first, the player still has to leave the pose (reaction and
                 # exit, guard_s): neither may then gain more than what it needs plus the margin.
-                band &= _slow(p_n, z[n], margin, config.guard_s) & _slow(p_m, z[m], margin, config.guard_s)
+                band &= slow_both if widened == 0 else (_slow(p_n, z[n], margin, config.guard_s)
+                                                        & _slow(p_m, z[m], margin, config.guard_s))
             if reach is not None and (band & reach).any():
                 band &= reach
             if band.any():

@@ -13,12 +13,17 @@ q5…q7. Every candidate is re-checked with forward kinematics by the caller. Un
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 from cuffguard.robotsim import iiwa
 
 D_BS, D_SE, D_EW = iiwa.MDH[0][2], iiwa.MDH[2][2], iiwa.MDH[4][2]
+#: The flange in link 7's frame (4×4): FLANGE_D_M along its z axis.
+FLANGE_IN_7 = np.eye(4)
+FLANGE_IN_7[2, 3] = iiwa.FLANGE_D_M
 
 
 def _rz(a: NDArray) -> NDArray:
@@ -78,14 +83,24 @@ def solve(rot_7: NDArray, wrist: NDArray, n_swivel: int = 36) -> NDArray:
     return q
 
 
-def brace_ik(rot_t: NDArray, pos_t: NDArray, tool: iiwa.Tool, n_swivel: int = 36) -> NDArray:
-    """Joint candidates (M, 8·n_swivel, 7) putting the brace frame at rotations (M, 3, 3), positions (M, 3)."""
-    from cuffguard.robotsim.ik_batch import brace_in_link7
-
-    tip = brace_in_link7(tool)
+def tip_ik(rot_t: NDArray, pos_t: NDArray, tip: NDArray, n_swivel: int = 36) -> NDArray:
+    """Joint candidates (M, 8·n_swivel, 7) putting a frame fixed in link 7 (``tip``: its 4×4 pose there,
+    e.g. :data:`FLANGE_IN_7` or the brace) at rotations (M, 3, 3), positions (M, 3)."""
     rot_7 = np.asarray(rot_t, float) @ tip[:3, :3].T
     wrist = np.asarray(pos_t, float) - rot_7 @ tip[:3, 3]
     return solve(rot_7, wrist, n_swivel)
 
 
-__all__ = ["brace_ik", "solve"]
+def brace_ik(rot_t: NDArray, pos_t: NDArray, tool: iiwa.Tool, n_swivel: int = 36) -> NDArray:
+    """Joint candidates (M, 8·n_swivel, 7) putting the brace frame at rotations (M, 3, 3), positions (M, 3)."""
+    from cuffguard.robotsim.ik_batch import brace_in_link7
+
+    return tip_ik(rot_t, pos_t, brace_in_link7(tool), n_swivel)
+
+
+def inside_limits(cand: NDArray, margin_rad: float = math.radians(1.0)) -> NDArray[np.bool_]:
+    """Which candidates (..., 7) keep every joint ``margin_rad`` inside its limit (NaN rows: none)."""
+    return np.all(np.abs(cand) < iiwa.Q_LIMIT - margin_rad, axis=-1)
+
+
+__all__ = ["FLANGE_IN_7", "brace_ik", "inside_limits", "solve", "tip_ik"]

@@ -82,14 +82,13 @@ WRIST_RADIUS_M = 0.05  # joint 7 housing and flange (wrist centre → flange)
 #: The patient's own arm as capsules (assumed adult radii [m]): the upper arm GH → elbow, and the forearm
 #: plus hand from the elbow along the forearm (elbow flexed 90°, E's x axis).
 UPPER_ARM_RADIUS_M, FOREARM_RADIUS_M = 0.045, 0.04
-FOREARM_HAND_M = PatientParams().forearm_m + PatientParams().hand_m  # the virtual patient's forearm + hand
-_FLANGE_IN_7 = np.eye(4)
-_FLANGE_IN_7[2, 3] = iiwa.FLANGE_D_M
+_PATIENT = PatientParams()
+FOREARM_HAND_M = _PATIENT.forearm_m + _PATIENT.hand_m  # the virtual patient's forearm + hand
 
 
 def robot_points(q: NDArray) -> tuple[NDArray, NDArray]:
     """(K, 7) joints → points (K, 33, 3) every ≤ 5 cm along base → S → E → W → flange and their radii (33,)."""
-    _, flange, _, origins = ik_batch.forward(q, _FLANGE_IN_7)
+    _, flange, _, origins = ik_batch.forward(q, ik_srs.FLANGE_IN_7)
     chain = np.concatenate([np.zeros((len(q), 1, 3)), origins[:, [1, 3, 5]], flange[:, None]], axis=1)
     s = np.linspace(0.0, 1.0, 9)[None, None, :-1, None]
     pts = (chain[:, :-1, None] * (1 - s) + chain[:, 1:, None] * s).reshape(len(q), -1, 3)

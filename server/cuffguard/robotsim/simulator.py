@@ -93,7 +93,7 @@ def _start_ik(robot: iiwa.IiwaModel, tool: iiwa.Tool, target: pin.SE3, ns: NullS
     by :func:`iiwa.solve_ik`. Otherwise the multi-start IK of :mod:`ik_batch` (widest joint-limit
     margin among the converged starts). Returns (q, pose error norm)."""
     cand = ik_srs.brace_ik(target.rotation[None], target.translation[None], tool, 72)[0]
-    inside = np.all(np.abs(cand) < iiwa.Q_LIMIT - np.radians(1.0), axis=1)  # NaN rows are not inside
+    inside = ik_srs.inside_limits(cand)
     if inside.any():
         inside[inside] = ~reach.collides(cand[inside], r_bp, p_bp)
     if inside.any():

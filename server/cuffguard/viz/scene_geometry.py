@@ -214,10 +214,9 @@ class RobotKinematics:
     def _closed_form_start(flange: pin.SE3, q0: Array | None) -> Array | None:
         """Of the closed-form solutions (:mod:`ik_srs`) for a flange pose inside the joint limits, the one
         nearest ``q0`` (or, without one, nearest mid-range); None if there is none."""
-        rot = np.asarray(flange.rotation)
-        wrist = np.asarray(flange.translation) - rot @ np.array([0.0, 0.0, iiwa.FLANGE_D_M])  # link 7's origin
-        cand = ik_srs.solve(rot[None], wrist[None], 72)[0]
-        inside = np.all(np.abs(cand) < iiwa.Q_LIMIT - np.radians(1.0), axis=1)
+        cand = ik_srs.tip_ik(np.asarray(flange.rotation)[None], np.asarray(flange.translation)[None],
+                             ik_srs.FLANGE_IN_7, 72)[0]
+        inside = ik_srs.inside_limits(cand)
         if not inside.any():
             return None
         ref = np.zeros(iiwa.N_JOINTS) if q0 is None else q0
