@@ -133,8 +133,7 @@ class RigidTendonForces:
     ``l_mt_range`` (per-muscle lowest and highest musculotendon length the caller will pass, e.g.
     the geometry table's extremes: its interpolation is a convex combination of samples) keeps
     every fibre inside the sampled curves, the clipping of the general path is provably a no-op and
-    is skipped; otherwise it is done as there (active flat outside the samples, passive continued
-    linearly past the last one).
+    is skipped; otherwise (and for the Thelen curves) the general functions themselves are called.
     """
 
     def __init__(self, f_max: ArrayLike, l_ts: ArrayLike, l_opt: ArrayLike, alpha_opt: ArrayLike,
@@ -142,25 +141,23 @@ class RigidTendonForces:
         f_max, l_ts, l_opt, alpha = (np.asarray(x, float) for x in (f_max, l_ts, l_opt, alpha_opt))
         self._fl = (f_max, l_ts, l_opt, alpha)
         self.curves = curves
-        self._l_ts, self._f_max = l_ts, f_max
+        self._l_ts = l_ts
         self._across = l_opt * np.sin(alpha)
+        self._inside = False
         if curves is None:
             return
         n, k = curves.active.shape
         # u = l_f/(l_opt·dx) − x0/dx is the fractional sample index of l̃ = l_f/l_opt.
-        self._u_scale, self._u_off, self._k = 1.0 / (l_opt * curves.dx), curves.x0 / curves.dx, k
-        self._row = np.arange(n) * k
+        self._u_scale, self._u_off = 1.0 / (l_opt * curves.dx), curves.x0 / curves.dx
         pairs = np.empty((n, k, 4))
         for j, c in enumerate((curves.active, curves.passive)):
             pairs[:, :, j] = c
             pairs[:, :-1, 2 + j] = np.diff(c, axis=1)
-            pairs[:, -1, 2 + j] = c[:, -1] - c[:, -2]  # only reached by the passive extrapolation
-        self._pairs = pairs.reshape(n * k, 4)
-        # The no-clipping path reads F_max·(curve) directly and finds muscle j's samples at
-        # row offset j·k folded into the index: g = u + j·k has u's fractional part.
+            pairs[:, -1, 2 + j] = c[:, -1] - c[:, -2]
+        # The fast path reads F_max·(curve) directly and finds muscle j's samples at row offset
+        # j·k folded into the index: g = u + j·k has u's fractional part.
         self._pairs_n = (pairs * f_max[:, None, None]).reshape(n * k, 4)
-        self._g_off = self._row - self._u_off
-        self._inside = False
+        self._g_off = np.arange(n) * k - self._u_off
         if l_mt_range is not None:
             u = [self._index(np.asarray(x, float))[2] for x in l_mt_range]
             along = np.asarray(l_mt_range[0], float) - l_ts
@@ -174,20 +171,13 @@ class RigidTendonForces:
 
     def __call__(self, l_mt: Array) -> tuple[Array, Array]:
         """Active gain F_max·f_L·cos α [N] and passive force F_max·f_PE·cos α [N], shapes (n,)."""
-        if self.curves is None:
-            return active_gain(l_mt, *self._fl), passive_force(l_mt, *self._fl)
-        if self._inside:  # no clipping needed (see the class docstring)
-            along = l_mt - self._l_ts
-            l_f = np.hypot(along, self._across)
-            g = l_f * self._u_scale + self._g_off
-            i = g.astype(np.int64)  # g ≥ 0: truncation is floor
-            s = self._pairs_n.take(i, axis=0)  # take: several times cheaper than fancy indexing here
-            d, cos_a = g - i, along / l_f
-            # 1-D operations: small strided 2-D broadcasts cost several times more in numpy.
-            return (s[:, 0] + s[:, 2] * d) * cos_a, (s[:, 1] + s[:, 3] * d) * cos_a
-        along, l_f, u = self._index(l_mt)
-        i = np.minimum(np.maximum(np.floor(u), 0.0), self._k - 2).astype(np.int64)
-        s = self._pairs.take(self._row + i, axis=0)
-        dp = np.maximum(u - i, 0.0)  # active: fraction clipped to [0, 1]; passive: only below
-        out = (s[:, :2] + s[:, 2:] * np.minimum(dp[:, None], (1.0, np.inf))) * (self._f_max * along / l_f)[:, None]
-        return out[:, 0], out[:, 1]
+        if not self._inside:  # fibres may leave the sampled curves: the general path, with its clipping
+            return active_gain(l_mt, *self._fl, self.curves), passive_force(l_mt, *self._fl, self.curves)
+        along = l_mt - self._l_ts  # no clipping needed (see the class docstring)
+        l_f = np.hypot(along, self._across)
+        g = l_f * self._u_scale + self._g_off
+        i = g.astype(np.int64)  # g ≥ 0: truncation is floor
+        s = self._pairs_n.take(i, axis=0)  # take: several times cheaper than fancy indexing here
+        d, cos_a = g - i, along / l_f
+        # 1-D operations: small strided 2-D broadcasts cost several times more in numpy.
+        return (s[:, 0] + s[:, 2] * d) * cos_a, (s[:, 1] + s[:, 3] * d) * cos_a
