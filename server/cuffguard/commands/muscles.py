@@ -52,6 +52,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="stability cone of our solver (default: the solver's, 'mid'; 'circular' = peer-matching "
                    "mode, exact circular cone via Clarabel)")
     c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
+    c.add_argument("--geometry", choices=("table", "opensim", "hybrid"), default="table",
+                   help="our muscle geometry: the interpolated 5° table (default, as in sessions); 'opensim': "
+                   "OpenSim's path at the exact pose, as the peer sees it (≈ 15 ms per pose); 'hybrid': OpenSim "
+                   "only in the table's cells next to a wrapping seam, the table elsewhere")
     c.add_argument("--json", action="store_true", help="print the full report as JSON")
     c.add_argument("--no-cache", action="store_true", help="always re-run the peer (default: reuse its results "
                    "for the same poses from the cache directory, $CUFFGUARD_CACHE_DIR or var/cache)")
@@ -152,7 +156,7 @@ def _compare_peer(args: argparse.Namespace) -> int:
         opts["cone"] = args.cone
     from cuffguard.session.grid_cache import cache_dir
 
-    rep = compare_with_peer(args.poses, args.seed, None if args.no_cache else cache_dir(), **opts)
+    rep = compare_with_peer(args.poses, args.seed, None if args.no_cache else cache_dir(), args.geometry, **opts)
     if args.json:
         print(json.dumps(rep, indent=2))
         return 0

@@ -34,12 +34,40 @@ def random_poses(count: int, seed: int) -> np.ndarray:
     return lo + (hi - lo) * np.random.default_rng(seed).random((count, 3))
 
 
-def solve_ours(poses: ArrayLike, **options) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """Our activations (N, n) at static poses, seconds per solve (N,), muscle names."""
-    from cuffguard.modeltools.defaults import load_default_solver
+#: Our geometry sources: the interpolated 5° table (the real-time path), OpenSim at the exact pose,
+#: or OpenSim only in the table's seam cells ("hybrid", :class:`OsimGeometry` ``where="seams"``).
+GEOMETRIES: tuple[str, ...] = ("table", "opensim", "hybrid")
+
+
+def _solver(geometry: str, options: dict):
+    from cuffguard.modeltools.defaults import load_default_solver, reference_model_path
     from cuffguard.muscles.rmr import RMROptions
 
-    solver = load_default_solver(RMROptions(**{"reserve_weight": PEER_RESERVE_WEIGHT, **options}))
+    opts = RMROptions(**{"reserve_weight": PEER_RESERVE_WEIGHT, **options})
+    if geometry not in GEOMETRIES:
+        raise ValueError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
+    solver = load_default_solver(opts)
+    if geometry == "table":
+        return solver
+    from cuffguard.modeltools.osim_geometry import OsimGeometry
+    from cuffguard.muscles.rmr import RMRSolver
+
+    model = reference_model_path()
+    if model is None:
+        raise RuntimeError("geometry 'opensim' needs the reference model (../shared/reference)")
+    where = "everywhere" if geometry == "opensim" else "seams"
+    return RMRSolver(OsimGeometry(solver.geometry.table, model, where), solver.arm, opts)  # type: ignore[arg-type]
+
+
+def solve_ours(poses: ArrayLike, geometry: str = "table", **options) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Our activations (N, n) at static poses, seconds per solve (N,), muscle names.
+
+    ``geometry``: "table" (the interpolated table, as in sessions), "opensim" (OpenSim's path at
+    the exact pose, :class:`~cuffguard.modeltools.osim_geometry.OsimGeometry`; the solve time then
+    includes OpenSim's ≈ 15 ms geometry evaluation) or "hybrid" (OpenSim only in the table's seam
+    cells, the table elsewhere).
+    """
+    solver = _solver(geometry, options)
     acts, secs = [], []
     for q in np.asarray(poses, dtype=float):
         t0 = time.perf_counter()
@@ -86,7 +114,7 @@ def peer_results(poses: np.ndarray, cache: pathlib.Path | None = None) -> dict:
 
 
 def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.PathLike | None = None,
-                      **options) -> dict:
+                      geometry: str = "table", **options) -> dict:
     """Run both solvers at ``count`` random poses; the report of :func:`metrics` plus timing.
 
     With ``cache_dir`` the peer's results are kept there (``peer-<seed>-<count>.json``) and reused,
@@ -95,13 +123,13 @@ def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.Pat
     poses = random_poses(count, seed)
     cache = pathlib.Path(cache_dir) / f"peer-{seed}-{count}.json" if cache_dir is not None else None
     peer = peer_results(poses, cache)
-    ours, secs, names = solve_ours(poses, **options)
+    ours, secs, names = solve_ours(poses, geometry, **options)
     if list(peer["muscles"]) != names:
         raise RuntimeError("the peer's muscles differ from the table's")
     peer_acts = np.where(peer["success"][:, None], peer["activations"], np.nan)
     report = metrics(ours, peer_acts, names)
     report.update({
-        "poses": count, "seed": seed, "peer_failed": int(np.sum(~peer["success"])),
+        "poses": count, "seed": seed, "geometry": geometry, "peer_failed": int(np.sum(~peer["success"])),
         "peer_solve_ms_median": float(np.median(peer["seconds"]) * 1e3),
         "ours_solve_us_median": float(np.median(secs) * 1e6),
         "speed_ratio": float(np.median(peer["seconds"]) / np.median(secs)),
@@ -111,4 +139,4 @@ def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.Pat
     return report
 
 
-__all__ = ["CUFF_BUNDLES", "compare_with_peer", "metrics", "random_poses", "solve_ours"]
+__all__ = ["CUFF_BUNDLES", "GEOMETRIES", "compare_with_peer", "metrics", "random_poses", "solve_ours"]

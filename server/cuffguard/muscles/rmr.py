@@ -33,7 +33,8 @@ constraint is our torque balance (τ from inverse dynamics) and its joint reacti
 
 Differences from the peer, documented: d_i is the unit pull of the muscle's path where it leaves
 the arm (from the OpenSim path incl. wrap points, tabulated), not recomputed from path points per
-frame; the cone is a ``faces``-sided pyramid; force–velocity is neglected (f_V = 1 at the static
+frame; the cone is a ``faces``-sided pyramid (``cone="circular"``: the exact circle, by cutting
+planes, :mod:`cuffguard.muscles.rmr_cuts`); force–velocity is neglected (f_V = 1 at the static
 poses compared); reserves are unbounded with weight w_r (default 10 per (N·m)², as the peer);
 the reported reserves are τ − Σ R·F, i.e. they also absorb osqp's primal residual, so the torque
 balance holds exactly. ``objective_scale`` (default 0.03) trades a little optimality (worst grid
@@ -70,6 +71,7 @@ from cuffguard.muscles.cone import stability_cone
 from cuffguard.muscles.force_length import RigidTendonForces, TabulatedCurves, active_gain, passive_force
 from cuffguard.muscles.geometry import MuscleGeometry
 from cuffguard.muscles.rmr_circular import solve_circular
+from cuffguard.muscles.rmr_cuts import solve_circular_cuts
 from cuffguard.muscles.rmr_dense import STATUS, DenseRMRQP
 from cuffguard.muscles.rmr_types import RMROptions, RMRResult
 
@@ -282,11 +284,15 @@ class RMRSolver:
                 iterations += int(res.info.iter)
         return res, ok, iterations
 
-    def _solve_exact(self) -> tuple[Array | None, str]:
-        """The loaded frame with the circular cone (Clarabel): activations or None, status."""
+    def _solve_exact(self) -> tuple[Array | None, str, int]:
+        """The loaded frame with the circular cone (``RMROptions.circular_solver``): activations or
+        None, status, iterations (QP solves of the cutting planes; 0 for Clarabel)."""
         arms, dirs, gain, fp, tau, f0, lo, hi = self._last
-        return solve_circular(arms, dirs, gain, fp, tau, f0, lo, hi, self._w, self.options.reserve_weight,
-                              self.cone.axis, self.cone.half_angle_rad)
+        args = (arms, dirs, gain, fp, tau, f0, lo, hi, self._w, self.options.reserve_weight,
+                self.cone.axis, self.cone.half_angle_rad)
+        if self.options.circular_solver == "cuts":
+            return solve_circular_cuts(*args)
+        return (*solve_circular(*args), 0)
 
     def _solve_raw(self) -> Array | None:
         """Activations of the loaded problem, or None if it was not solved."""
@@ -297,8 +303,7 @@ class RMRSolver:
 
     def _solve_loaded(self, geo, tau, f0, gain, fp, lo, hi, clamped, dt_s) -> RMRResult:
         if self._exact:
-            x, status = self._solve_exact()
-            iterations = 0
+            x, status, iterations = self._solve_exact()
         else:
             res, ok, iterations = self._attempt()
             x, status = (res.x[: self.n] if ok else None), str(res.info.status)

@@ -23,6 +23,12 @@ from numpy.typing import NDArray
 
 Array = NDArray[np.float64]
 
+#: Clarabel statuses that carry a solution, and the status reported for each. "AlmostSolved" met
+#: Clarabel's reduced tolerances (≈ 5e-5 instead of 1e-8): it occurs at a few poses of exact
+#: (OpenSim) geometry where the cone constraint is nearly degenerate; its activations match the
+#: peer's there (docs/validation.md), so it is a solution, reported as such.
+ACCEPTED = {"Solved": "solved", "AlmostSolved": "solved (reduced accuracy)"}
+
 
 def _basis(axis: Array) -> tuple[Array, Array]:
     u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
@@ -52,9 +58,9 @@ def solve_circular(arms: Array, dirs: Array, gain: Array, fp: Array, tau: Array,
     settings.verbose = False
     sol = clarabel.DefaultSolver(p, np.zeros(n + 3), sp.csc_matrix(a), b, cones, settings).solve()
     status = str(sol.status)
-    if status != "Solved":
+    if status not in ACCEPTED:
         return None, status
-    return np.asarray(sol.x[:n], dtype=float), "solved"
+    return np.asarray(sol.x[:n], dtype=float), ACCEPTED[status]
 
 
 __all__ = ["solve_circular"]

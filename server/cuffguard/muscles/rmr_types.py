@@ -20,9 +20,14 @@ class RMROptions:
     #: "mid": vertices just outside and faces just inside the circle, by ±(1 − cos(π/f))/(1 + cos(π/f))
     #: in tan (12 faces: ±1.7 %, unbiased on average); "inscribed": all inside the circle
     #: (conservative, biased by up to 1 − cos(π/faces); the previous default, 8 faces); "circular":
-    #: the exact circular cone as a second-order cone with Clarabel (:mod:`cuffguard.muscles.rmr_circular`;
-    #: the peer-matching mode, ≈ 10× slower, no warm start; ``cone_faces`` unused).
+    #: the exact circular cone (the peer-matching mode; ``cone_faces`` unused), solved as
+    #: ``circular_solver`` says.
     cone: str = "mid"
+    #: How ``cone="circular"`` is solved: "cuts" (default): tangent cutting planes on DAQP to 1e-7
+    #: rad (:mod:`cuffguard.muscles.rmr_cuts`, ≈ 0.6 ms per static pose); "clarabel": as a
+    #: second-order cone by Clarabel's interior point (:mod:`cuffguard.muscles.rmr_circular`,
+    #: ≈ 3 ms; the reference the cuts are tested against).
+    circular_solver: str = "cuts"
     cone_faces: int = 12
     cone_half_angle_rad: float | None = None  # None: from the Glenoid_Edge marker
     reserve_weight: float = 10.0  # per (N·m)², as the peer solver's reserve actuators (weight 10)
@@ -61,6 +66,8 @@ class RMROptions:
     def __post_init__(self) -> None:
         if self.cone not in ("mid", "inscribed", "circular"):
             raise ValueError(f"cone must be 'mid', 'inscribed' or 'circular', got {self.cone!r}")
+        if self.circular_solver not in ("cuts", "clarabel"):
+            raise ValueError(f"circular_solver must be 'cuts' or 'clarabel', got {self.circular_solver!r}")
         if self.force_length not in ("model", "thelen"):
             raise ValueError(f"force_length must be 'model' or 'thelen', got {self.force_length!r}")
         if self.tau_act_s <= 0 or self.tau_deact_s <= 0:
