@@ -131,6 +131,10 @@ def test_devices_page_shows_a_device_moving(chromium, web_server: WebServer) -> 
         wait_for(moved, timeout_s=15, interval_s=0.1, what="the device's dot to move")
         assert page.locator("#pe").inner_text().endswith("°")
         assert "online" in page.locator('tr[data-device="synth-web"]').inner_text()
+        # The robot's row says whether its set-up (which turns its pose into angles) was reported.
+        robot_row = page.locator(f'tr[data-device="{DEVICE}"]')
+        wait_for(lambda: "reported by the robot" in robot_row.inner_text(), timeout_s=15, what="the robot's set-up")
+        assert "reported" not in page.locator('tr[data-device="synth-web"]').inner_text()  # no set-up to report
         shot(page, "devices")
     finally:
         ctx.close()

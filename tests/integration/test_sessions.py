@@ -235,6 +235,10 @@ def test_robot_session_with_the_virtual_patient(clinic, kuka) -> None:
     summary = _finish(clinic, sid, bot)
     assert summary["mode"] == "robot" and summary["inputs"] > 0
     _check_stored(clinic, sid)
+    # kuka-sim reports its set-up; the device list and the session's start event say so.
+    assert next(d for d in clinic.api("GET", "/devices").json() if d["id"] == kuka)["setup"] == "reported"
+    start = next(e for e in clinic.api("GET", f"/sessions/{sid}/events").json() if e["kind"] == "start")
+    assert start["detail"]["robot_setup"] == "reported by the robot"
 
 
 def _robot_modes(zenoh: str, device: str, seconds: float) -> list[tuple[int, str]]:

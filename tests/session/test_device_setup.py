@@ -88,3 +88,21 @@ def test_the_live_preview_reads_a_robot_with_its_reported_set_up_and_not_before_
     np.testing.assert_allclose(payload(json.dumps(setup_json(setup)), info_seen=True)["angles_rad"], theta, atol=1e-9)
     lab = payload("", info_seen=True)["angles_rad"]  # a robot that reports no set-up: the lab defaults
     np.testing.assert_allclose(lab, angles_of(latest.msg, robot_setup()), atol=1e-12)
+
+
+def test_a_robot_tells_whether_it_reported_its_set_up() -> None:
+    from cuffguard.session.device_hub import setup_status
+
+    assert setup_status("robot", "", info_seen=False) == "pending"
+    assert setup_status("robot", "", info_seen=True) == "none"  # sessions then use the lab defaults
+    assert setup_status("robot", '{"humerus_m": 0.3}', info_seen=True) == "reported"
+    assert setup_status("camera", "", info_seen=True) is None
+
+
+def test_a_sessions_start_names_whose_set_up_it_uses() -> None:
+    from cuffguard.session.device_setup import SETUP_SOURCES, setup_source
+
+    reported = {"shoulder_pos": [0.6, -0.5, 0.4]}
+    assert setup_source({"humerus_m": 0.3}, reported) == SETUP_SOURCES["session"]  # the session's own wins
+    assert setup_source({}, reported) == SETUP_SOURCES["robot"]
+    assert setup_source(None, {}) == SETUP_SOURCES["lab_defaults"] == "lab defaults (the robot reported none)"

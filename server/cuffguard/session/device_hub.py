@@ -61,6 +61,17 @@ class DeviceState:
     info_seen: bool = False  # whether the adapter's ``info`` has arrived (its set-up is known, or known empty)
 
 
+def setup_status(kind: str, setup: str, info_seen: bool) -> str | None:
+    """Whether a robot told the server its set-up (brace mount, patient placement): "reported", "none"
+    (its info came without one: sessions use the lab defaults) or "pending" (no info yet); None for
+    devices without a set-up (cameras)."""
+    if kind != "robot":
+        return None
+    if not info_seen:
+        return "pending"
+    return "reported" if setup else "none"
+
+
 #: While a device sends samples but its ``info`` has not arrived, ask again at most this often [s].
 INFO_RETRY_S = 1.0
 
@@ -304,6 +315,7 @@ class DeviceHub:
                     "online": self._online(rec, now_wall),
                     "last_seen": rec.last_seen,
                     "rate_hz": round(self._rate(rec, now), 2),
+                    "setup": setup_status(rec.kind, rec.setup, rec.info_seen),
                 }
                 for rec in sorted(self._devices.values(), key=lambda r: r.id)
             ]

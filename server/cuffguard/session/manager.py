@@ -18,7 +18,7 @@ from cuffguard.game.rules import GameConfig
 from cuffguard.session.camera_stage import camera_stage_for
 from cuffguard.session.config import SessionConfig
 from cuffguard.session.device_hub import DeviceHub
-from cuffguard.session.device_setup import reported_setup, robot_setup, setup_json
+from cuffguard.session.device_setup import reported_setup, robot_setup, setup_json, setup_source
 from cuffguard.session.models import ModelStore
 from cuffguard.session.runner import SessionRunner
 from cuffguard.store.db import Database
@@ -85,12 +85,14 @@ class SessionManager:
         upper_arm = getattr(patient, "upper_arm_m", None)
         device = None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
         # The session's own set-up wins over what the device reports, which wins over the lab defaults.
-        overrides = {**reported_setup(device), **(cfg.robot_setup or {})}
+        reported = reported_setup(device)
+        overrides = {**reported, **(cfg.robot_setup or {})}
         setup = robot_setup(overrides, upper_arm) if record.mode == "robot" else None
         geometry = {"side": getattr(patient, "side", None), "upper_arm_m": upper_arm,
                     "forearm_m": getattr(patient, "forearm_m", None), "hand_m": getattr(patient, "hand_m", None),
                     "mass_kg": getattr(patient, "mass_kg", None), "sex": getattr(patient, "sex", None),
-                    "robot_setup": None if setup is None else setup_json(setup)}
+                    "robot_setup": None if setup is None else setup_json(setup),
+                    "robot_setup_source": None if setup is None else setup_source(cfg.robot_setup, reported)}
         camera = camera_stage_for(self.db, record.mode, getattr(device, "kind", None), patient, record.config)
         if camera is not None and camera.calibration is not None:
             geometry["camera"] = camera.calibration.to_json()

@@ -95,8 +95,12 @@ class SessionRunner:
         self.sessions.update(self.session_id, state="running", started_at=time.time(), columns=self.columns)
         if self.hub is not None and self.device_id is not None:
             self._sub = self.hub.subscribe(self.device_id, notify=None)
-        self._event("start", {} if self.camera is None or self.camera.calibration is None
-                    else {"camera": self.camera.calibration.to_json()})
+        detail: dict = {}
+        if self._geometry.get("robot_setup_source"):  # robot sessions: whose set-up the angles use
+            detail["robot_setup"] = self._geometry["robot_setup_source"]
+        if self.camera is not None and self.camera.calibration is not None:
+            detail["camera"] = self.camera.calibration.to_json()
+        self._event("start", detail)
         self.thread.start()
 
     def request(self, action: str, timeout_s: float = 5.0) -> str | None:

@@ -55,6 +55,7 @@ export interface Device {
   last_seen: number | null;
   online: boolean;
   rate_hz: number;
+  setup?: "reported" | "none" | "pending" | null;
 }
 
 /**

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+from typing import Literal
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from pydantic import BaseModel
@@ -21,6 +22,9 @@ class Device(BaseModel):
     online: bool
     last_seen: float | None
     rate_hz: float
+    #: Robots only: "reported" (the robot sent its set-up), "none" (it sent none: robot sessions use the
+    #: lab's default set-up) or "pending" (its info has not arrived yet); null for other devices.
+    setup: Literal["reported", "none", "pending"] | None = None
 
 
 @router.get("/devices", response_model=list[Device])

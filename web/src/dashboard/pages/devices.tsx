@@ -52,6 +52,14 @@ function DeviceCheck({ id }: { id: string }) {
   );
 }
 
+// A robot's set-up (brace mount, where the patient sits) turns its flange pose into shoulder angles;
+// one that reports none is read with the lab's defaults, which the clinician should know.
+const SETUP_TEXT: Record<string, string> = {
+  reported: "reported by the robot",
+  none: "not reported: sessions use the lab defaults",
+  pending: "waiting for the robot's info",
+};
+
 export function DevicesPage() {
   const list = useLoad(() => api.get<DeviceSummary[]>("/devices"), []);
   useEffect(() => {
@@ -66,7 +74,8 @@ export function DevicesPage() {
       <table class="table" id="devices">
         <caption class="sr-only">Devices on the bus</caption>
         <thead><tr><th scope="col">Device</th><th scope="col">Kind</th><th scope="col">Status</th>
-          <th scope="col">Rate</th><th scope="col">Last seen</th><th scope="col"><span class="sr-only">Check</span></th></tr></thead>
+          <th scope="col">Rate</th><th scope="col">Last seen</th><th scope="col">Set-up</th>
+          <th scope="col"><span class="sr-only">Check</span></th></tr></thead>
         <tbody>
           {(list.data ?? []).map((d) => (
             <tr key={d.id} data-device={d.id} class={d.id === selected ? "selected" : ""}>
@@ -74,6 +83,7 @@ export function DevicesPage() {
               <td><span class={d.online ? "online" : "offline"}>{d.online ? "online" : "offline"}</span></td>
               <td>{d.online ? `${d.rate_hz.toFixed(0)} Hz` : "–"}</td>
               <td>{d.last_seen ? when(d.last_seen) : "–"}</td>
+              <td class={d.setup === "none" ? "warn" : ""}>{SETUP_TEXT[d.setup ?? ""] ?? "–"}</td>
               <td><button type="button" onClick={() => navigate(`/devices?device=${encodeURIComponent(d.id)}`, true)}
                           aria-pressed={d.id === selected}>Check {d.id}</button></td>
             </tr>
