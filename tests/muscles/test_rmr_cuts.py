@@ -9,8 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from cuffguard.muscles.cone import cone_basis
 from cuffguard.muscles.rmr_circular import solve_circular
-from cuffguard.muscles.rmr_cuts import TOL_RAD, cone_basis, solve_circular_cuts, tangent_normals
+from cuffguard.muscles.rmr_cuts import TOL_RAD, solve_circular_cuts, tangent_normals
 
 POSE = st.tuples(st.floats(-1.3, 1.3), st.floats(0.05, 2.45), st.floats(-1.3, 1.5))
 

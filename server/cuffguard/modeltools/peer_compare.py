@@ -56,6 +56,7 @@ def _solver(geometry: str, options: dict):
     if model is None:
         raise RuntimeError("geometry 'opensim' needs the reference model (../shared/reference)")
     where = "everywhere" if geometry == "opensim" else "seams"
+    # OsimGeometry has MuscleGeometry's interface (duck-typed), not its class.
     return RMRSolver(OsimGeometry(solver.geometry.table, model, where), solver.arm, opts)  # type: ignore[arg-type]
 
 

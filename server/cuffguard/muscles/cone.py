@@ -56,6 +56,15 @@ class StabilityCone:
         return self.half_angle_rad - self.angle_to_axis(force)
 
 
+def cone_basis(axis: Array) -> tuple[Array, Array]:
+    """Unit vectors u, w with (u, w, axis) orthonormal for a unit ``axis``: the azimuth reference of
+    the pyramid's faces and of the circular cone's solvers (:mod:`~cuffguard.muscles.rmr_circular`,
+    :mod:`~cuffguard.muscles.rmr_cuts`)."""
+    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    return u, np.cross(axis, u)
+
+
 def stability_cone(head_center: ArrayLike, glenoid_center: ArrayLike, glenoid_edge: ArrayLike,
                    faces: int = 8, half_angle_rad: float | None = None, placement: str = "inscribed",
                    ) -> StabilityCone:
@@ -75,9 +84,7 @@ def stability_cone(head_center: ArrayLike, glenoid_center: ArrayLike, glenoid_ed
         raise ValueError(f"cone half-angle must lie in (0, pi/2), got {half_angle_rad}")
     if placement not in ("inscribed", "mid"):
         raise ValueError(f"placement must be 'inscribed' or 'mid', got {placement!r}")
-    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    w = np.cross(axis, u)
+    u, w = cone_basis(axis)
     phi = 2.0 * np.pi * np.arange(faces) / faces
     tan_v = math.tan(half_angle_rad)
     if placement == "mid":

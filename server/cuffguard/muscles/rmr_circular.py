@@ -21,6 +21,8 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from cuffguard.muscles.cone import cone_basis
+
 Array = NDArray[np.float64]
 
 #: Clarabel statuses that carry a solution, and the status reported for each. "AlmostSolved" met
@@ -28,12 +30,6 @@ Array = NDArray[np.float64]
 #: (OpenSim) geometry where the cone constraint is nearly degenerate; its activations match the
 #: peer's there (docs/validation.md), so it is a solution, reported as such.
 ACCEPTED = {"Solved": "solved", "AlmostSolved": "solved (reduced accuracy)"}
-
-
-def _basis(axis: Array) -> tuple[Array, Array]:
-    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    return u, np.cross(axis, u)
 
 
 def solve_circular(arms: Array, dirs: Array, gain: Array, fp: Array, tau: Array, f0: Array, lo: Array, hi: Array,
@@ -46,7 +42,7 @@ def solve_circular(arms: Array, dirs: Array, gain: Array, fp: Array, tau: Array,
     b_eq = tau - arms.T @ fp
     m = np.hstack([dirs.T * gain[None], np.zeros((3, 3))])  # F = m·x + c
     c = dirs.T @ fp - f0
-    u, w = _basis(axis)
+    u, w = cone_basis(axis)
     t = math.tan(half_angle_rad)
     g = np.vstack([t * (axis @ m), u @ m, w @ m])
     h = np.array([t * (axis @ c), u @ c, w @ c])

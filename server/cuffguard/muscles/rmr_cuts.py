@@ -26,6 +26,8 @@ import daqp
 import numpy as np
 from numpy.typing import NDArray
 
+from cuffguard.muscles.cone import cone_basis
+
 Array = NDArray[np.float64]
 
 #: Tangent planes of the first solve (an outer octagonal pyramid).
@@ -37,16 +39,6 @@ TOL_RAD = 1e-7
 MAX_CUTS = 48
 _INF = 1e30
 _EQUALITY = 5
-
-
-def cone_basis(axis: Array) -> tuple[Array, Array]:
-    """Two unit vectors u, w with (u, w, axis) orthonormal (as :mod:`cuffguard.muscles.rmr_circular`)."""
-    ax, ay, az = (float(v) for v in axis)
-    # u = axis × x̂ (or × ŷ when the axis is near x), normalised; w = axis × u.
-    ux, uy, uz = (0.0, az, -ay) if abs(ax) < 0.9 else (-az, 0.0, ax)
-    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
-    u = np.array([ux, uy, uz]) / norm
-    return u, np.array([ay * u[2] - az * u[1], az * u[0] - ax * u[2], ax * u[1] - ay * u[0]])
 
 
 def tangent_normals(axis: Array, u: Array, w: Array, half_angle_rad: float, azimuths_rad: Array) -> Array:
@@ -99,4 +91,4 @@ def solve_circular_cuts(arms: Array, dirs: Array, gain: Array, fp: Array, tau: A
     return None, f"no convergence within {MAX_CUTS} cuts", MAX_CUTS - START_CUTS + 1
 
 
-__all__ = ["MAX_CUTS", "TOL_RAD", "cone_basis", "solve_circular_cuts", "tangent_normals"]
+__all__ = ["MAX_CUTS", "TOL_RAD", "solve_circular_cuts", "tangent_normals"]
