@@ -65,12 +65,29 @@ def test_cuts_reach_the_second_order_cone_optimum(circular, q) -> None:
     assert cuts is not None, status_cuts
     cost_exact, _ = _cost_and_angle(frame, exact)
     cost_cuts, angle_cuts = _cost_and_angle(frame, cuts)
-    # Outer approximations: never costlier than the exact optimum, never further out than TOL_RAD.
-    assert cost_cuts <= cost_exact * (1 + 1e-6) + 1e-9
+    # Outer approximations: never costlier than the exact optimum, never further out than TOL_RAD,
+    # and only as much cheaper as lying 1e-7 rad outside the cone can buy.
+    assert cost_exact * (1 - 1e-4) - 1e-9 <= cost_cuts <= cost_exact * (1 + 1e-6) + 1e-9
     assert angle_cuts <= frame[11] + TOL_RAD + 1e-9
-    # Near the rim the optimum is sensitive to the cone; 300 poses: worst 0.0048 (docs/validation.md).
-    assert np.max(np.abs(cuts - exact)) < 0.01
     assert 1 <= solves <= 41
+
+
+def test_cuts_give_clarabels_activations_at_random_poses(circular) -> None:
+    # Activations, not just cost: at flat optima (muscles saturated, reserves carrying hundreds of
+    # N·m²) equal costs allow different activations — 1 pose in 3000 differs by 0.011 — so this is
+    # checked over a fixed sample, as docs/validation.md reports it (300 poses: worst 0.0048).
+    from cuffguard.modeltools.peer_compare import random_poses
+
+    worst = 0.0
+    for q in random_poses(60, seed=11):
+        frame = _frame(circular, q)
+        exact, _ = solve_circular(*frame)
+        cuts, status, _ = solve_circular_cuts(*frame)
+        if exact is None:
+            continue
+        assert cuts is not None, status
+        worst = max(worst, float(np.max(np.abs(cuts - exact))))
+    assert worst < 0.01
 
 
 def test_the_circular_mode_uses_the_cuts_and_keeps_clarabel_selectable(solver_factory) -> None:
