@@ -90,5 +90,6 @@ def test_peer_matching_mode_matches_the_peer_bundle_by_bundle() -> None:
     print(f"\nexact geometry + circular cone, {rep['poses_compared']} poses: MAE {rep['mae']:.5f}, "
           f"r {rep['pearson_r']:.4f}, worst cuff {rep['cuff_worst']:.3f}")
     assert rep["poses_compared"] >= 7 and rep["geometry"] == "opensim"
+    assert rep["geometry_exact_calls"] >= 8 and rep["geometry_fallbacks"] == 0
     # 300 poses (docs/validation.md): MAE ≤ 0.0005, worst cuff bundle ≤ 0.03.
     assert rep["mae"] < 0.005 and rep["pearson_r"] > 0.99 and rep["cuff_worst"] < 0.1

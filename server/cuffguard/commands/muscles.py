@@ -167,6 +167,9 @@ def _compare_peer(args: argparse.Namespace) -> int:
           f"(peer {rep['peer_solve_ms_median']:.1f} ms, ours {rep['ours_solve_us_median']:.0f} µs per solve)")
     for bundle, err in rep["cuff_worst_by_bundle"].items():
         print(f"  {bundle:18s} worst {err:.3f}")
+    if "geometry_exact_calls" in rep:
+        print(f"geometry {rep['geometry']}: OpenSim asked {rep['geometry_exact_calls']} times, its wrapping failed "
+              f"{rep['geometry_fallbacks']} times (the table answered there)")
     print("worst poses [deg]:", rep["worst_poses_deg"])
     return 0
 

@@ -14,9 +14,13 @@ import json
 import os
 import pathlib
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from cuffguard.muscles.rmr import RMRSolver
 
 #: Rotator-cuff bundles of the reference model (Seth et al. 2019 naming).
 CUFF_BUNDLES: tuple[str, ...] = ("Infraspinatus_I", "Infraspinatus_S", "TeresMinor", "Subscapularis_S",
@@ -39,7 +43,7 @@ def random_poses(count: int, seed: int) -> np.ndarray:
 GEOMETRIES: tuple[str, ...] = ("table", "opensim", "hybrid")
 
 
-def _solver(geometry: str, options: dict):
+def _solver(geometry: str, options: dict) -> RMRSolver:
     from cuffguard.modeltools.defaults import load_default_solver, reference_model_path
     from cuffguard.muscles.rmr import RMROptions
 
@@ -60,13 +64,16 @@ def _solver(geometry: str, options: dict):
     return RMRSolver(OsimGeometry(solver.geometry.table, model, where), solver.arm, opts)  # type: ignore[arg-type]
 
 
-def solve_ours(poses: ArrayLike, geometry: str = "table", **options) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def solve_ours(poses: ArrayLike, geometry: str = "table", stats: dict | None = None,
+               **options) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """Our activations (N, n) at static poses, seconds per solve (N,), muscle names.
 
     ``geometry``: "table" (the interpolated table, as in sessions), "opensim" (OpenSim's path at
     the exact pose, :class:`~cuffguard.modeltools.osim_geometry.OsimGeometry`; the solve time then
     includes OpenSim's ≈ 15 ms geometry evaluation) or "hybrid" (OpenSim only in the table's seam
-    cells, the table elsewhere).
+    cells, the table elsewhere). ``stats``, when given, receives how often OpenSim was asked
+    (``geometry_exact_calls``) and how often its wrapping failed so that the table answered instead
+    (``geometry_fallbacks``).
     """
     solver = _solver(geometry, options)
     acts, secs = [], []
@@ -75,6 +82,9 @@ def solve_ours(poses: ArrayLike, geometry: str = "table", **options) -> tuple[np
         r = solver.solve(q)
         secs.append(time.perf_counter() - t0)
         acts.append(r.activations)
+    if stats is not None and geometry != "table":
+        stats["geometry_exact_calls"] = solver.geometry.exact_calls  # type: ignore[attr-defined]
+        stats["geometry_fallbacks"] = solver.geometry.fallbacks  # type: ignore[attr-defined]
     return np.array(acts), np.array(secs), list(solver.names)
 
 
@@ -124,13 +134,14 @@ def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.Pat
     poses = random_poses(count, seed)
     cache = pathlib.Path(cache_dir) / f"peer-{seed}-{count}.json" if cache_dir is not None else None
     peer = peer_results(poses, cache)
-    ours, secs, names = solve_ours(poses, geometry, **options)
+    stats: dict = {}
+    ours, secs, names = solve_ours(poses, geometry, stats, **options)
     if list(peer["muscles"]) != names:
         raise RuntimeError("the peer's muscles differ from the table's")
     peer_acts = np.where(peer["success"][:, None], peer["activations"], np.nan)
     report = metrics(ours, peer_acts, names)
     report.update({
-        "poses": count, "seed": seed, "geometry": geometry, "peer_failed": int(np.sum(~peer["success"])),
+        **stats, "poses": count, "seed": seed, "geometry": geometry, "peer_failed": int(np.sum(~peer["success"])),
         "peer_solve_ms_median": float(np.median(peer["seconds"]) * 1e3),
         "ours_solve_us_median": float(np.median(secs) * 1e6),
         "speed_ratio": float(np.median(peer["seconds"]) / np.median(secs)),
