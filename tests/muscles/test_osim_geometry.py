@@ -37,6 +37,16 @@ def test_the_committed_table_has_seams_but_is_mostly_smooth(table) -> None:
     assert seam_cells(table, 10 * SEAM_SECOND_DIFFERENCE_M).mean() < cells.mean()
 
 
+def test_the_comparison_names_which_targets_it_meets() -> None:
+    from cuffguard.modeltools.peer_compare import targets_met
+
+    report = {"mae": 0.0005, "pearson_r": 1.0, "cuff_worst": 0.046, "speed_ratio": 7.0}
+    assert targets_met(report) == {"mae": True, "pearson_r": True, "cuff_worst": True, "speed_ratio": False}
+    edge = {"mae": 0.02, "pearson_r": 0.9, "cuff_worst": 0.1, "speed_ratio": 30.0}  # bounds included
+    assert all(targets_met(edge).values())
+    assert not targets_met({**edge, "cuff_worst": 0.1001})["cuff_worst"]
+
+
 @pytest.fixture(scope="module")
 def exact(table):
     from cuffguard.modeltools.defaults import reference_model_path
@@ -93,3 +103,5 @@ def test_peer_matching_mode_matches_the_peer_bundle_by_bundle() -> None:
     assert rep["geometry_exact_calls"] >= 8 and rep["geometry_fallbacks"] == 0
     # 300 poses (docs/validation.md): MAE ≤ 0.0005, worst cuff bundle ≤ 0.03.
     assert rep["mae"] < 0.005 and rep["pearson_r"] > 0.99 and rep["cuff_worst"] < 0.1
+    met = rep["targets_met"]
+    assert met["mae"] and met["pearson_r"] and met["cuff_worst"]  # the speed ratio depends on the peer's run

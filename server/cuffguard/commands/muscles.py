@@ -171,6 +171,11 @@ def _compare_peer(args: argparse.Namespace) -> int:
         print(f"geometry {rep['geometry']}: OpenSim asked {rep['geometry_exact_calls']} times, its wrapping failed "
               f"{rep['geometry_fallbacks']} times (the table answered there)")
     print("worst poses [deg]:", rep["worst_poses_deg"])
+    from cuffguard.modeltools.peer_compare import TARGETS
+
+    print("issue 12 targets: " + ", ".join(
+        f"{k} {'≤' if upper else '≥'} {bound:g} {'met' if rep['targets_met'][k] else 'NOT met'}"
+        for k, (bound, upper) in TARGETS.items()))
     return 0
 
 

@@ -26,6 +26,14 @@ if TYPE_CHECKING:
 CUFF_BUNDLES: tuple[str, ...] = ("Infraspinatus_I", "Infraspinatus_S", "TeresMinor", "Subscapularis_S",
                                  "Subscapularis_M", "Subscapularis_I", "Supraspinatus_P", "Supraspinatus_A")
 PEER_RESERVE_WEIGHT = 10.0
+#: Issue 12's targets for the comparison (metric, bound, whether the bound is an upper one).
+TARGETS: dict[str, tuple[float, bool]] = {"mae": (0.02, True), "pearson_r": (0.9, False), "cuff_worst": (0.1, True),
+                                          "speed_ratio": (30.0, False)}
+
+
+def targets_met(report: dict) -> dict[str, bool]:
+    """Which of :data:`TARGETS` a :func:`compare_with_peer` report meets."""
+    return {k: bool(report[k] <= bound if upper else report[k] >= bound) for k, (bound, upper) in TARGETS.items()}
 
 
 def random_poses(count: int, seed: int) -> np.ndarray:
@@ -148,7 +156,9 @@ def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.Pat
         "worst_poses_deg": [np.degrees(poses[i]).round(1).tolist()
                             for i in np.argsort(-np.nan_to_num(np.abs(ours - peer_acts).mean(axis=1)))[:5]],
     })
+    report["targets_met"] = targets_met(report)
     return report
 
 
-__all__ = ["CUFF_BUNDLES", "GEOMETRIES", "compare_with_peer", "metrics", "random_poses", "solve_ours"]
+__all__ = ["CUFF_BUNDLES", "GEOMETRIES", "TARGETS", "compare_with_peer", "metrics", "random_poses", "solve_ours",
+           "targets_met"]
