@@ -204,6 +204,9 @@ def test_camera_session_end_to_end(clinic):
     if not any(e["kind"] == "pause" for e in events):  # a starved runner may pause (rows not stored then)
         assert marked
     assert any(e["kind"] == "camera_gap" for e in events) or any(e["kind"] == "pause" for e in events)
+    event_schema = json.loads((REPO_ROOT / "shared/schemas/ws_event.schema.json").read_text())
+    for e in events:  # every stored event, camera_gap included, is one the live socket's contract names
+        jsonschema.validate({"type": "event", **e}, event_schema)
     start = next(e for e in events if e["kind"] == "start")
     assert start["detail"]["camera"]["tmax_nm"] == 40.0 and start["detail"]["camera"]["F"] == 0.0146
     ratings = [e for e in events if e["kind"] == "rating"]
