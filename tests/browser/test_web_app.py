@@ -143,6 +143,42 @@ def test_devices_page_shows_a_device_moving(chromium, web_server: WebServer) -> 
 
 
 @pytest.mark.timeout(600)  # the first start of a server may wait for its muscle models on a busy machine
+def test_a_robot_without_a_reported_set_up_is_flagged_on_the_devices_page_and_in_the_live_view(
+        chromium, web_server: WebServer) -> None:
+    api, device = web_server.api, "web-kuka-mute"
+    adapter = subprocess.Popen([*CUFFGUARD, "adapter", "kuka-sim", "--id", device, "--patient", "input",
+                                "--no-report-setup", "--connect", web_server.zenoh_endpoint])
+    log = ConsoleLog()
+    ctx = chromium.new_context(viewport=DESKTOP)
+    sid = None
+    try:
+        wait_for(lambda: any(d["id"] == device and d["online"] and d["setup"] == "none"
+                             for d in api.get("/api/v1/devices").json()), timeout_s=120, what="the mute robot online")
+        page = log.watch(ctx.new_page())
+        page.goto(web_server.base_url + "/devices")
+        page.wait_for_url(re.compile(r"/login\?next=%2Fdevices"))
+        sign_in(page, web_server)
+        row = page.locator(f'tr[data-device="{device}"]')
+        wait_for(lambda: "not reported: sessions use the lab defaults" in row.inner_text(), timeout_s=15,
+                 what="the devices page's set-up column")
+        pid = api.post("/api/v1/patients", json={**PATIENT, "code": "WEB-MUTE"}).json()["id"]
+        sid = api.post("/api/v1/sessions", json={"patient_id": pid, "device_id": device, "mode": "robot",
+                                                 "targets": {"infraspinatus": 0.6, "supraspinatus": 0.6},
+                                                 "max_duration_s": 300}).json()["id"]
+        wait_for(lambda: api.post(f"/api/v1/sessions/{sid}/start", timeout=60).status_code == 200, timeout_s=240,
+                 interval_s=1.0, what="the robot session to start")
+        page.goto(web_server.base_url + f"/sessions/{sid}")
+        alert = page.locator("#setup-alert")
+        alert.wait_for(timeout=30_000)
+        assert "lab defaults (the robot reported none)" in alert.inner_text()
+    finally:
+        if sid is not None:
+            api.post(f"/api/v1/sessions/{sid}/stop")
+        ctx.close()
+        stop_process(adapter)
+    assert not log.errors, log.errors
+
+
 def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_server: WebServer) -> None:
     log = ConsoleLog()
     clinician = chromium.new_context(viewport=DESKTOP, accept_downloads=True)

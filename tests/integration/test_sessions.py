@@ -286,6 +286,25 @@ def test_pause_holds_the_robot_compliantly_and_resume_continues(clinic, kuka) ->
     assert clinic.api("POST", f"/sessions/{sid}/resume").status_code == 409
 
 
+def test_a_robot_that_reports_no_set_up_runs_on_the_lab_defaults_and_says_so(clinic) -> None:
+    device = "it-kuka-mute"
+    proc = subprocess.Popen([*CUFFGUARD, "adapter", "kuka-sim", "--id", device, "--patient", "input",
+                             "--no-report-setup", "--connect", clinic.zenoh], env=clinic.env)
+    try:
+        wait_for(lambda: any(d["id"] == device and d["online"] and d["setup"] == "none"
+                             for d in clinic.api("GET", "/devices").json()), timeout_s=60,
+                 what="the mute kuka online, its info without a set-up")
+        sid = clinic.session("robot", device, targets=LARGE)
+        assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
+        events = wait_for(lambda: clinic.api("GET", f"/sessions/{sid}/events").json(), timeout_s=10,
+                          what="the start event")
+        start = next(e for e in events if e["kind"] == "start")
+        assert start["detail"]["robot_setup"] == "lab defaults (the robot reported none)"
+        clinic.api("POST", f"/sessions/{sid}/stop")
+    finally:
+        stop_process(proc)
+
+
 def test_adapter_killed_pauses_the_session(clinic) -> None:
     device = "it-kuka-doomed"
     proc = subprocess.Popen([*CUFFGUARD, "adapter", "kuka-sim", "--id", device, "--patient", "input", "--connect",

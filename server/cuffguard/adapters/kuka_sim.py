@@ -63,6 +63,9 @@ class KukaSimConfig(AdapterConfig):
         "help": "robot base orientation in the room, roll,pitch,yaw [deg] (sets gravity in the base)"})
     brace_mount: str = field(default=",".join(f"{v:.15g}" for v in _DEFAULT.brace_mount), metadata={
         "help": "brace on the flange: approach azimuth,elevation,roll [deg],shift x,y [m] (0,0,0,0,0 = lateral)"})
+    report_setup: bool = field(default=True, metadata={
+        "help": "report the simulator's set-up in the device info (--no-report-setup: behave like a robot "
+                "that reports none, so the server falls back to its lab defaults)"})
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -120,6 +123,10 @@ class KukaSimAdapter(Adapter):
         server converts flange poses with the same geometry the simulator uses."""
         from cuffguard.session.device_setup import setup_json
 
+        cfg = self.config
+        assert isinstance(cfg, KukaSimConfig)
+        if not cfg.report_setup:
+            return super().info()
         geometry = brace_geometry(self.sim.cfg)
         return msgspec.structs.replace(super().info(), setup=json.dumps(setup_json(geometry)))
 

@@ -19,6 +19,8 @@ export class LiveModel {
   readonly status = signal<SocketStatus>("connecting");
   readonly events = signal<SessionEvent[]>([]);
   readonly error = signal<string | null>(null);
+  /** Whose set-up a robot session's angles use, from its start event (kept: events scroll away). */
+  readonly robotSetup = signal<string | null>(null);
   private readonly t: number[] = [];
   private readonly series: number[][];
   private socket: LiveSocket<LiveMessage> | null = null;
@@ -30,7 +32,7 @@ export class LiveModel {
 
   start(backfill: boolean): void {
     api.get<SessionEvent[]>(`/sessions/${this.sessionId}/events`)
-      .then((ev) => { this.events.value = [...ev, ...this.events.value].slice(-200); })
+      .then((ev) => { ev.forEach((e) => this.note(e)); this.events.value = [...ev, ...this.events.value].slice(-200); })
       .catch(() => { /* shown via the socket's events */ });
     if (backfill) void this.backfill();
     this.socket = new LiveSocket<LiveMessage>(`/api/v1/sessions/${this.sessionId}/live`, {
@@ -60,10 +62,16 @@ export class LiveModel {
     } else if (m.type === "board") {
       this.boardMsg.put(m);
     } else if (m.type === "event") {
+      this.note(m);
       this.events.value = [...this.events.value, { t_s: m.t_s, kind: m.kind, detail: m.detail }].slice(-200);
     } else if (m.type === "error") {
       this.error.value = m.detail;
     }
+  }
+
+  private note(e: SessionEvent | EventMsg): void {
+    const setup = e.kind === "start" ? (e.detail as Record<string, unknown> | null)?.["robot_setup"] : undefined;
+    if (typeof setup === "string") this.robotSetup.value = setup;
   }
 
   private append(f: SessionFrame): void {

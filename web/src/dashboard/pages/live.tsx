@@ -118,6 +118,11 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
         <div class="device-alert" role="alert">Device {session.device_id} is not sending: the session pauses
           while it is away; press Resume once it is back online.</div>
       )}
+      {model.robotSetup.value?.startsWith("lab defaults") && (
+        <div class="device-alert" role="alert" id="setup-alert">Robot set-up: {model.robotSetup.value}. The shoulder
+          angles use the lab's default placement and brace mount; if the robot is set up otherwise, stop the
+          session and give the set-up in the session or the robot's configuration.</div>
+      )}
       <div class="live-grid">
         <aside class="card side" aria-labelledby="session-h">
           <h1 id="session-h" class="card-title">Session #{session.id} · <span class={`state state-${state}`}>{label(state)}</span></h1>
