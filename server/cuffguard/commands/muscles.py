@@ -50,7 +50,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--seed", type=int, default=2026, help="pose seed (default 2026)")
     c.add_argument("--cone", choices=("mid", "inscribed", "circular"), default=None,
                    help="stability cone of our solver (default: the solver's, 'mid'; 'circular' = peer-matching "
-                   "mode, exact circular cone via Clarabel)")
+                   "mode, the exact circular cone by tangent cutting planes on DAQP; with --geometry opensim "
+                   "it matches the peer bundle by bundle)")
     c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
     c.add_argument("--geometry", choices=("table", "opensim", "hybrid"), default="table",
                    help="our muscle geometry: the interpolated 5° table (default, as in sessions); 'opensim': "
