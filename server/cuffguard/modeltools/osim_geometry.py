@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cuffguard.modeltools.osim_sampler import WRAP_FAILURE_M, OsimShoulder
+from cuffguard.modeltools.osim_sampler import OsimShoulder
 from cuffguard.muscles.geometry import GeometrySample, MuscleGeometry
 from cuffguard.muscles.table import GeometryTable
 
@@ -60,10 +60,11 @@ class OsimGeometry:
 
     ``table`` supplies everything that is not geometry (muscle parameters, force–length curves,
     glenoid, the pose box that :meth:`clamp` uses); its muscles must be the model's, in its order.
-    Where OpenSim's wrapping fails at a pose (a length metres off, :data:`WRAP_FAILURE_M`) the pose
-    is nudged by up to :data:`NUDGE_RAD` as in the table's build; if it keeps failing, the table's
-    interpolated value is used and :attr:`fallbacks` counts it. ``where``: "everywhere" (OpenSim at
-    every pose) or "seams" (OpenSim only inside :func:`seam_cells`; :attr:`exact_calls` counts).
+    Where OpenSim's wrapping fails at a pose (a length metres off,
+    :data:`~cuffguard.modeltools.osim_sampler.WRAP_FAILURE_M`) the pose is nudged by up to
+    :data:`NUDGE_RAD` as in the table's build; if it keeps failing, the table's interpolated value
+    is used and :attr:`fallbacks` counts it. ``where``: "everywhere" (OpenSim at every pose) or
+    "seams" (OpenSim only inside :func:`seam_cells`; :attr:`exact_calls` counts).
     """
 
     def __init__(self, table: GeometryTable, osim_path: str | os.PathLike, where: str = "everywhere") -> None:
@@ -72,7 +73,6 @@ class OsimGeometry:
         self.table = table
         self.where = where
         self._seams = seam_cells(table) if where == "seams" else None
-        self._axes = [np.asarray(a, dtype=float) for a in table.axes]
         self._interp = MuscleGeometry(table)
         self._osim = OsimShoulder(osim_path)
         if tuple(self._osim.names) != tuple(table.names):
@@ -87,9 +87,7 @@ class OsimGeometry:
     def _needs_exact(self, qc: NDArray[np.float64]) -> bool:
         if self._seams is None:
             return True
-        cell = tuple(min(max(int(np.searchsorted(a, x, side="right")) - 1, 0), len(a) - 2)
-                     for a, x in zip(self._axes, qc, strict=True))
-        return bool(self._seams[cell])
+        return bool(self._seams[self._interp.cell_of(qc.tolist())])
 
     @property
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -109,11 +107,9 @@ class OsimGeometry:
             g = self._interp.evaluate(qc)
             return g.lengths_m, g.moment_arms_m, g.directions
         self.exact_calls += 1
-        for k in range(NUDGE_TRIES + 1):
-            pose = qc if k == 0 else qc + self._rng.uniform(-NUDGE_RAD, NUDGE_RAD, 3)
-            lengths, arms, dirs = self._osim.geometry(pose)
-            if np.all(np.abs(lengths - self._median) <= WRAP_FAILURE_M):
-                return lengths, arms, dirs
+        geo = self._osim.valid_geometry(qc, self._median, self._rng, NUDGE_RAD, NUDGE_TRIES)
+        if geo is not None:
+            return geo
         self.fallbacks += 1
         g = self._interp.evaluate(qc)
         return g.lengths_m, g.moment_arms_m, g.directions

@@ -95,6 +95,18 @@ class OsimShoulder:
                     dirs[i] += d / np.linalg.norm(d)
         return lengths, arms, dirs
 
+    def valid_geometry(self, q: Sequence[float] | np.ndarray, ref_lengths: np.ndarray, rng: np.random.Generator,
+                       nudge_rad: float, tries: int, exact_first: bool = True) -> tuple | None:
+        """:meth:`geometry` where OpenSim's wrapping succeeds: at ``q`` itself (``exact_first``), then at
+        up to ``tries`` poses nudged by ±``nudge_rad``; a result is valid when every length lies within
+        :data:`WRAP_FAILURE_M` of ``ref_lengths``. None if every attempt failed."""
+        q = np.asarray(q, dtype=float)
+        for k in range(0 if exact_first else 1, tries + 1):
+            geo = self.geometry(q if k == 0 else q + rng.uniform(-nudge_rad, nudge_rad, 3))
+            if np.all(np.abs(geo[0] - ref_lengths) <= WRAP_FAILURE_M):
+                return geo
+        return None
+
     def gravity_torque(self, q: Sequence[float]) -> np.ndarray:
         """Generalized forces [N·m] that hold the arm still at ``q`` against gravity (forces off)."""
         osim = self.osim
@@ -219,12 +231,10 @@ def repair_wrap_failures(model: OsimShoulder, axes: tuple, lengths: np.ndarray, 
     for i, j, k in map(tuple, np.argwhere(bad_mask)):
         q = np.array([axes[0][i], axes[1][j], axes[2][k]])
         entry = {"pose_deg": np.degrees(q).round(3).tolist()}
-        for _ in range(tries):
-            geo = model.geometry(q + rng.uniform(-nudge_rad, nudge_rad, 3))
-            if np.all(np.abs(geo[0] - ref) <= WRAP_FAILURE_M):
-                lengths[i, j, k], arms[i, j, k], dirs[i, j, k] = geo
-                entry["method"] = "nudged OpenSim evaluation"
-                break
+        geo = model.valid_geometry(q, ref, rng, nudge_rad, tries, exact_first=False)
+        if geo is not None:
+            lengths[i, j, k], arms[i, j, k], dirs[i, j, k] = geo
+            entry["method"] = "nudged OpenSim evaluation"
         else:
             nbrs = []
             for d in range(3):

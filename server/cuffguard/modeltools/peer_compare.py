@@ -52,24 +52,26 @@ GEOMETRIES: tuple[str, ...] = ("table", "opensim", "hybrid")
 
 
 def _solver(geometry: str, options: dict) -> RMRSolver:
-    from cuffguard.modeltools.defaults import load_default_solver, reference_model_path
-    from cuffguard.muscles.rmr import RMROptions
+    from cuffguard.biomech.shoulder_dynamics import ShoulderArm
+    from cuffguard.modeltools.defaults import reference_model_path
+    from cuffguard.modeltools.table_io import load_table
+    from cuffguard.muscles.geometry import MuscleGeometry
+    from cuffguard.muscles.rmr import RMROptions, RMRSolver
 
-    opts = RMROptions(**{"reserve_weight": PEER_RESERVE_WEIGHT, **options})
     if geometry not in GEOMETRIES:
         raise ValueError(f"geometry must be one of {GEOMETRIES}, got {geometry!r}")
-    solver = load_default_solver(opts)
+    opts = RMROptions(**{"reserve_weight": PEER_RESERVE_WEIGHT, **options})
+    table = load_table()
     if geometry == "table":
-        return solver
+        return RMRSolver(MuscleGeometry(table), ShoulderArm(table), opts)
     from cuffguard.modeltools.osim_geometry import OsimGeometry
-    from cuffguard.muscles.rmr import RMRSolver
 
     model = reference_model_path()
     if model is None:
         raise RuntimeError("geometry 'opensim' needs the reference model (../shared/reference)")
     where = "everywhere" if geometry == "opensim" else "seams"
     # OsimGeometry has MuscleGeometry's interface (duck-typed), not its class.
-    return RMRSolver(OsimGeometry(solver.geometry.table, model, where), solver.arm, opts)  # type: ignore[arg-type]
+    return RMRSolver(OsimGeometry(table, model, where), ShoulderArm(table), opts)  # type: ignore[arg-type]
 
 
 def solve_ours(poses: ArrayLike, geometry: str = "table", stats: dict | None = None,

@@ -73,15 +73,16 @@ class MuscleGeometry:
         qc = np.minimum(np.maximum(q, self._lo), self._hi)
         return qc, bool(np.any(qc != q))
 
+    def cell_of(self, qc: list[float]) -> tuple[int, int, int]:
+        """Indices of the table cell (grid shape − 1 per axis) holding a clamped pose [rad]."""
+        i, j, k = (min(max(bisect_right(axis, x) - 1, 0), len(axis) - 2)
+                   for axis, x in zip(self._axes_l, qc, strict=True))
+        return i, j, k
+
     def _cell(self, qc: list[float]) -> tuple[int, list[float]]:
-        base = 0
-        frac = [0.0, 0.0, 0.0]
-        for d in range(3):
-            axis = self._axes_l[d]
-            i = min(max(bisect_right(axis, qc[d]) - 1, 0), len(axis) - 2)
-            frac[d] = (qc[d] - axis[i]) / (axis[i + 1] - axis[i])
-            base += i * self._strides_l[d]
-        return base, frac
+        idx = self.cell_of(qc)
+        frac = [(qc[d] - self._axes_l[d][i]) / (self._axes_l[d][i + 1] - self._axes_l[d][i]) for d, i in enumerate(idx)]
+        return sum(i * st for i, st in zip(idx, self._strides_l, strict=True)), frac
 
     def evaluate(self, q: ArrayLike) -> GeometrySample:
         """Geometry at pose ``q`` = (plane_elv, shoulder_elv, axial_rot) [rad]."""

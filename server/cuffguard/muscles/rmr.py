@@ -185,7 +185,8 @@ class RMRSolver:
         """Muscle activations and forces for one frame (see the module docstring)."""
         if self._dense is None:
             geo, tau, f0, gain, fp, lo, hi, clamped = self._load(q, qd, qdd, wrench_brace, dt_s)
-            self._solver.update(Ax=self._data, l=self._l, u=self._u)
+            if not self._exact:  # the circular cone is solved from the loaded frame, not by osqp
+                self._solver.update(Ax=self._data, l=self._l, u=self._u)
             return self._solve_loaded(geo, tau, f0, gain, fp, lo, hi, clamped, dt_s)
         return self._solve_dense(q, qd, qdd, wrench_brace, dt_s)
 
