@@ -1,4 +1,4 @@
-"""Exact (OpenSim) muscle geometry for the peer-matching mode, and the table's seam cells."""
+"""Exact (OpenSim) muscle geometry for the peer-matching modes, and the table's rough muscle cells."""
 
 from __future__ import annotations
 
@@ -7,34 +7,47 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cuffguard.modeltools.osim_geometry import SEAM_SECOND_DIFFERENCE_M, seam_cells
+from cuffguard.modeltools.osim_geometry import ROUGH_LIMITS, rough_muscles
 from cuffguard.modeltools.peer import missing_reason
 
 REASON = missing_reason()
 needs_opensim = pytest.mark.skipif(REASON is not None, reason=REASON or "")
 
 
-def test_seam_cells_are_the_cells_touching_a_jump(table) -> None:
-    # A smooth (linear) field everywhere, plus one 20 mm step of one muscle between nodes 10 and 11
-    # of plane_elv: the second differences see it at nodes 10 and 11, so cells 9, 10 and 11 along
-    # that axis (every cell of those slabs) are seam cells, and no other.
+def test_rough_muscles_are_the_muscle_cells_touching_a_jump(table) -> None:
+    # A smooth (linear) field everywhere, plus one 20 mm step of muscle 5's moment arm between
+    # nodes 10 and 11 of plane_elv: the second differences see it at nodes 10 and 11, so for muscle
+    # 5 cells 9, 10 and 11 along that axis (every cell of those slabs) are rough, and nothing else.
     shape = table.grid_shape
     n = len(table.names)
     grid = np.meshgrid(*[np.arange(s, dtype=float) for s in shape], indexing="ij")
     smooth = 1e-3 * (grid[0] + 0.5 * grid[1] - 0.3 * grid[2])
+    lengths = np.broadcast_to(smooth[..., None], (*shape, n)).copy()
     arms = np.broadcast_to(smooth[..., None, None], (*shape, n, 3)).copy()
-    assert not seam_cells(dataclasses.replace(table, moment_arms=arms)).any()
-    arms[11:, :, :, 5, 1] += 0.020
-    cells = seam_cells(dataclasses.replace(table, moment_arms=arms))
-    flagged = np.flatnonzero(cells.any(axis=(1, 2)))
-    assert flagged.tolist() == [9, 10, 11]
-    assert cells[9:12].all()
+    dirs = np.broadcast_to(smooth[..., None, None], (*shape, n, 3)).copy()
+    flat = dataclasses.replace(table, lengths=lengths, moment_arms=arms, directions=dirs)
+    assert not rough_muscles(flat).any()
+    stepped = arms.copy()
+    stepped[11:, :, :, 5, 1] += 0.020
+    rough = rough_muscles(dataclasses.replace(flat, moment_arms=stepped))
+    assert np.flatnonzero(rough.any(axis=(0, 1, 2))).tolist() == [5]
+    assert np.flatnonzero(rough[..., 5].any(axis=(1, 2))).tolist() == [9, 10, 11]
+    assert rough[9:12, ..., 5].all()
+    # Each field has its own limit: a 0.02 step of a pull direction is rough, a 0.1 mm length step not.
+    dirs, lengths = dirs.copy(), lengths.copy()
+    dirs[:, :, 20:, 3, 0] += 0.02
+    lengths[:, 15:, :, 7] += 1e-4
+    rough = rough_muscles(dataclasses.replace(flat, lengths=lengths, directions=dirs))
+    assert np.flatnonzero(rough.any(axis=(0, 1, 2))).tolist() == [3]
+    assert np.flatnonzero(rough[..., 3].any(axis=(0, 1))).tolist() == [18, 19, 20]
 
 
-def test_the_committed_table_has_seams_but_is_mostly_smooth(table) -> None:
-    cells = seam_cells(table)
-    assert 0.1 < cells.mean() < 0.6  # 35 % at 2 mm (docs/validation.md)
-    assert seam_cells(table, 10 * SEAM_SECOND_DIFFERENCE_M).mean() < cells.mean()
+def test_the_committed_table_is_rough_for_a_fifth_of_the_muscle_cells(table) -> None:
+    rough = rough_muscles(table)
+    assert rough.shape == (*(s - 1 for s in table.grid_shape), len(table.names))
+    assert 0.1 < rough.mean() < 0.3  # 20 % at ROUGH_LIMITS (docs/validation.md)
+    looser = rough_muscles(table, tuple(4 * x for x in ROUGH_LIMITS))
+    assert looser.mean() < rough.mean() and not (looser & ~rough).any()
 
 
 def test_the_comparison_names_which_targets_it_meets() -> None:
@@ -72,36 +85,88 @@ def test_exact_geometry_equals_the_table_at_its_grid_nodes(table, exact) -> None
 
 @needs_opensim
 @pytest.mark.opensim
-def test_hybrid_geometry_asks_opensim_only_in_seam_cells(table) -> None:
+def test_hybrid_geometry_asks_opensim_only_for_rough_muscles(table, exact) -> None:
     from cuffguard.modeltools.defaults import reference_model_path
     from cuffguard.modeltools.osim_geometry import OsimGeometry
     from cuffguard.muscles.geometry import MuscleGeometry
 
-    hybrid = OsimGeometry(table, reference_model_path(), where="seams")
-    cells = seam_cells(table)
-    smooth = np.argwhere(~cells)[0]
-    q = np.array([0.5 * (table.axes[d][smooth[d]] + table.axes[d][smooth[d] + 1]) for d in range(3)])
-    np.testing.assert_array_equal(hybrid.evaluate(q).moment_arms_m, MuscleGeometry(table).evaluate(q).moment_arms_m)
+    hybrid = OsimGeometry(table, reference_model_path(), where="rough")
+    interp = MuscleGeometry(table)
+    rough = rough_muscles(table)
+
+    def centre(cell):
+        return np.array([0.5 * (table.axes[d][cell[d]] + table.axes[d][cell[d] + 1]) for d in range(3)])
+
+    smooth_cell = np.argwhere(~rough.any(axis=-1))[0]
+    q = centre(smooth_cell)
+    hybrid.exact_calls = hybrid.exact_muscles = 0
+    np.testing.assert_array_equal(hybrid.evaluate(q).moment_arms_m, interp.evaluate(q).moment_arms_m)
     assert hybrid.exact_calls == 0
-    seam = np.argwhere(cells)[0]
-    q = np.array([0.5 * (table.axes[d][seam[d]] + table.axes[d][seam[d] + 1]) for d in range(3)])
-    hybrid.packed(q.tolist())
-    assert hybrid.exact_calls == 1
+    # A cell rough for some muscles only: those come from OpenSim (equal to the exact geometry), the
+    # others from the table, unchanged.
+    counts = rough.sum(axis=-1)
+    cell = np.argwhere((counts > 0) & (counts < len(table.names) // 2))[0]
+    q = centre(cell)
+    which = rough[tuple(cell)]
+    got, ref, tab = hybrid.evaluate(q), exact.evaluate(q), interp.evaluate(q)
+    np.testing.assert_allclose(got.moment_arms_m[which], ref.moment_arms_m[which], rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(got.lengths_m[~which], tab.lengths_m[~which])
+    np.testing.assert_array_equal(got.directions[~which], tab.directions[~which])
+    assert hybrid.exact_calls == 1 and hybrid.exact_muscles == int(which.sum())
     with pytest.raises(ValueError, match="where"):
         OsimGeometry(table, reference_model_path(), where="sometimes")
 
 
 @needs_opensim
 @pytest.mark.opensim
-def test_peer_matching_mode_matches_the_peer_bundle_by_bundle() -> None:
+@pytest.mark.parametrize("geometry", ["opensim", "hybrid"])
+def test_peer_matching_modes_match_the_peer_bundle_by_bundle(geometry) -> None:
     from cuffguard.modeltools.peer_compare import compare_with_peer
 
-    rep = compare_with_peer(count=8, seed=99, geometry="opensim", cone="circular")
-    print(f"\nexact geometry + circular cone, {rep['poses_compared']} poses: MAE {rep['mae']:.5f}, "
-          f"r {rep['pearson_r']:.4f}, worst cuff {rep['cuff_worst']:.3f}")
-    assert rep["poses_compared"] >= 7 and rep["geometry"] == "opensim"
-    assert rep["geometry_exact_calls"] >= 8 and rep["geometry_fallbacks"] == 0
-    # 300 poses (docs/validation.md): MAE ≤ 0.0005, worst cuff bundle ≤ 0.03.
+    rep = compare_with_peer(count=8, seed=99, geometry=geometry, cone="circular")
+    print(f"\n{geometry} geometry + circular cone, {rep['poses_compared']} poses: MAE {rep['mae']:.5f}, "
+          f"r {rep['pearson_r']:.4f}, worst cuff {rep['cuff_worst']:.3f}, "
+          f"OpenSim for {rep['geometry_exact_fraction']:.0%} of the muscles")
+    assert rep["poses_compared"] >= 7 and rep["geometry"] == geometry
+    assert rep["geometry_fallbacks"] == 0
+    if geometry == "opensim":
+        assert rep["geometry_exact_calls"] == 8 and rep["geometry_exact_fraction"] == 1.0
+    else:
+        assert 0.0 < rep["geometry_exact_fraction"] < 0.8 and 0 <= rep["exact_resolves"] <= 8
+    # 300 poses (docs/validation.md): MAE ≤ 0.0005, worst cuff bundle ≤ 0.05.
     assert rep["mae"] < 0.005 and rep["pearson_r"] > 0.99 and rep["cuff_worst"] < 0.1
     met = rep["targets_met"]
     assert met["mae"] and met["pearson_r"] and met["cuff_worst"]  # the speed ratio depends on the peer's run
+
+
+def test_the_best_peer_answer_is_the_lower_objective_of_its_two_starts(tmp_path) -> None:
+    # Two cached peer runs of the same three poses: per pose the answer with the lower objective
+    # Σ a² + 10 Σ r² is kept (a failed solve counts as infinitely costly), and the poses where the
+    # starts differ by more than 1 % are counted. The cache is keyed by how the peer started.
+    import json
+
+    from cuffguard.modeltools.peer_compare import peer_answers, peer_objective, random_poses
+
+    poses = random_poses(3, 8)
+    names = ["A", "B"]
+
+    def run(acts, reserves, ok, independent):
+        return {"muscles": names, "activations": acts, "reserves_nm": reserves, "success": ok,
+                "gh_angle_deg": [[1.0, 19.0]] * 3, "seconds": [0.1, 0.2, 0.3], "poses": poses.tolist(),
+                "independent": independent}
+
+    zero = [[0.0, 0.0, 0.0]] * 3
+    fresh = run([[0.5, 0.5], [0.1, 0.1], [0.3, 0.3]], [[0, 0, 1.0], [0, 0, 0], [0, 0, 0]], [True, True, True], True)
+    warm = run([[0.4, 0.4], [0.9, 0.9], [0.3, 0.3]], zero, [True, True, False], False)
+    (tmp_path / "peer-8-3.json").write_text(json.dumps(fresh))
+    (tmp_path / "peer-8-3-warm.json").write_text(json.dumps(warm))
+    best = peer_answers(poses, 8, tmp_path, "best")
+    np.testing.assert_allclose(best["activations"], [[0.4, 0.4], [0.1, 0.1], [0.3, 0.3]])
+    np.testing.assert_allclose(best["reserves_nm"], zero)
+    assert best["success"].tolist() == [True, True, True] and best["starts_differ"] == 2
+    np.testing.assert_allclose(peer_objective({k: np.asarray(v) for k, v in warm.items() if k != "muscles"}),
+                               [0.32, 1.62, np.inf])
+    fresh_only = peer_answers(poses, 8, tmp_path, "fresh")
+    np.testing.assert_allclose(fresh_only["activations"], fresh["activations"])
+    with pytest.raises(ValueError, match="peer start"):
+        peer_answers(poses, 8, tmp_path, "sometimes")

@@ -100,6 +100,7 @@ def run(args: argparse.Namespace) -> dict:
     model = reference_model_path()
     if args.opensim_poses > 0 and model is not None:
         try:
+            from cuffguard.modeltools.osim_path_forces import PathForces
             from cuffguard.modeltools.osim_sampler import OsimShoulder
         except ImportError:
             return out
@@ -107,12 +108,16 @@ def run(args: argparse.Namespace) -> dict:
             osim = OsimShoulder(model)
         except RuntimeError:
             return out
-        ot = []
-        for k in range(args.opensim_poses):
-            t0 = time.perf_counter()
-            osim.geometry(q[k * 7 % len(q)])
-            ot.append(time.perf_counter() - t0)
-        med = float(np.median(ot)) * 1e6
-        out["opensim_geometry_us_median"] = round(med, 1)
-        out["opensim_over_step_ratio"] = round(med / out["step_us_median"], 1)
+        forces = PathForces(osim)
+        # OpenSim's geometry per pose two ways: with computeMomentArm (3 × n solves, the table's
+        # builder) and from the path's force application (PathForces, the peer-matching mode's).
+        for key, evaluate in (("opensim_geometry_us_median", osim.geometry),
+                              ("opensim_path_forces_us_median", forces.geometry)):
+            ot = []
+            for k in range(args.opensim_poses):
+                t0 = time.perf_counter()
+                evaluate(q[k * 7 % len(q)])
+                ot.append(time.perf_counter() - t0)
+            out[key] = round(float(np.median(ot)) * 1e6, 1)
+        out["opensim_over_step_ratio"] = round(out["opensim_geometry_us_median"] / out["step_us_median"], 1)
     return out

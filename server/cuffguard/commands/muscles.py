@@ -14,6 +14,15 @@ import sys
 ORDER = 40
 
 
+#: ``compare-peer --mode``: our geometry and cone for each. Peer-matching is the formulation that
+#: matches the peer (issue 12 item 1); real-time is the session solver (docs/validation.md says why
+#: it differs: a 1 kHz budget rules out OpenSim and the circular cone per frame).
+COMPARE_MODES: dict[str, dict[str, str | None]] = {
+    "peer-matching": {"geometry": "hybrid", "cone": "circular"},
+    "real-time": {"geometry": "table", "cone": None},
+}
+
+
 def _floats(text: str, count: int, what: str) -> list[float]:
     from cuffguard.cli import UsageError
 
@@ -48,15 +57,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "(needs opensim and ../shared/reference)")
     c.add_argument("--poses", type=int, default=40, help="random poses over the thesis range (default 40)")
     c.add_argument("--seed", type=int, default=2026, help="pose seed (default 2026)")
+    c.add_argument("--mode", choices=tuple(COMPARE_MODES), default="peer-matching",
+                   help="'peer-matching' (default): the exact circular cone (tangent cutting planes on DAQP) and "
+                   "OpenSim's geometry for the muscles whose table cell is rough (--cone circular --geometry "
+                   "hybrid); 'real-time': the session solver as it runs at 1 kHz (the 5° table, the solver's "
+                   "cone). --cone and --geometry override either")
     c.add_argument("--cone", choices=("mid", "inscribed", "circular"), default=None,
-                   help="stability cone of our solver (default: the solver's, 'mid'; 'circular' = peer-matching "
-                   "mode, the exact circular cone by tangent cutting planes on DAQP; with --geometry opensim "
-                   "it matches the peer bundle by bundle)")
+                   help="stability cone of our solver (default: the mode's)")
     c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
-    c.add_argument("--geometry", choices=("table", "opensim", "hybrid"), default="table",
-                   help="our muscle geometry: the interpolated 5° table (default, as in sessions); 'opensim': "
-                   "OpenSim's path at the exact pose, as the peer sees it (≈ 15 ms per pose); 'hybrid': OpenSim "
-                   "only in the table's cells next to a wrapping seam, the table elsewhere")
+    c.add_argument("--geometry", choices=("table", "opensim", "hybrid"), default=None,
+                   help="our muscle geometry (default: the mode's): 'table', the interpolated 5° table, as in "
+                   "sessions; 'opensim', OpenSim's path at the exact pose for every muscle, as the peer sees it "
+                   "(≈ 3 ms per pose); 'hybrid', OpenSim only for the muscles whose table cell is rough "
+                   "(wrapping seams, strong curvature; ≈ 20 %%), the table for the rest")
+    c.add_argument("--peer-start", choices=("best", "fresh", "warm"), default="best",
+                   help="how the peer starts each pose: 'fresh' from its own first guess, 'warm' from the previous "
+                   "pose's answer (a time series), 'best' (default) both, keeping per pose its lower-objective "
+                   "answer (its SLSQP sometimes stops early from either start)")
     c.add_argument("--json", action="store_true", help="print the full report as JSON")
     c.add_argument("--no-cache", action="store_true", help="always re-run the peer (default: reuse its results "
                    "for the same poses from the cache directory, $CUFFGUARD_CACHE_DIR or var/cache)")
@@ -145,22 +162,30 @@ def _moment_arms(args: argparse.Namespace) -> int:
 def _compare_peer(args: argparse.Namespace) -> int:
     from cuffguard.cli import UsageError
     from cuffguard.modeltools.peer import missing_reason
-    from cuffguard.modeltools.peer_compare import compare_with_peer
+    from cuffguard.modeltools.peer_compare import RESOLVE_RESERVE_NM, compare_with_peer
 
     reason = missing_reason()
     if reason:
         raise UsageError(reason)
     if args.poses < 2:
         raise UsageError("--poses must be at least 2")
+    mode = COMPARE_MODES[args.mode]
     opts = {} if args.cone_faces is None else {"cone_faces": args.cone_faces}
-    if args.cone is not None:
-        opts["cone"] = args.cone
+    cone = args.cone or mode["cone"]
+    if cone is not None:
+        opts["cone"] = cone
     from cuffguard.session.grid_cache import cache_dir
 
-    rep = compare_with_peer(args.poses, args.seed, None if args.no_cache else cache_dir(), args.geometry, **opts)
+    rep = compare_with_peer(args.poses, args.seed, None if args.no_cache else cache_dir(),
+                            args.geometry or str(mode["geometry"]), args.peer_start, **opts)
+    rep["mode"] = args.mode if args.cone is None and args.geometry is None else "custom"
     if args.json:
         print(json.dumps(rep, indent=2))
         return 0
+    print(f"mode {rep['mode']}: geometry {rep['geometry']}, cone {cone or 'the solver default'}")
+    if rep["peer_start"] == "best":
+        print(f"peer: the better of its two starts per pose (they differ by > 1 % in objective at "
+              f"{rep['peer_starts_differ']} poses)")
     print(f"{rep['poses_compared']} of {rep['poses']} poses (seed {rep['seed']}; peer failed {rep['peer_failed']}, "
           f"ours failed {rep['poses_failed_ours']})")
     print(f"activation MAE {rep['mae']:.4f}  Pearson r {rep['pearson_r']:.3f}  worst cuff bundle "
@@ -169,8 +194,11 @@ def _compare_peer(args: argparse.Namespace) -> int:
     for bundle, err in rep["cuff_worst_by_bundle"].items():
         print(f"  {bundle:18s} worst {err:.3f}")
     if "geometry_exact_calls" in rep:
-        print(f"geometry {rep['geometry']}: OpenSim asked {rep['geometry_exact_calls']} times, its wrapping failed "
-              f"{rep['geometry_fallbacks']} times (the table answered there)")
+        print(f"geometry {rep['geometry']}: OpenSim asked at {rep['geometry_exact_calls']} poses for "
+              f"{100 * rep['geometry_exact_fraction']:.0f} % of the muscle evaluations, its wrapping failed "
+              f"{rep['geometry_fallbacks']} times (the table answered there)"
+              + (f"; {rep['exact_resolves']} poses re-solved with OpenSim for every muscle (reserves > "
+                 f"{RESOLVE_RESERVE_NM:g} N·m)" if rep["geometry"] == "hybrid" else ""))
     print("worst poses [deg]:", rep["worst_poses_deg"])
     from cuffguard.modeltools.peer_compare import TARGETS
 

@@ -6,12 +6,15 @@ side of a wrap object: up to ~30 mm of moment arm within a degree) over one grid
 solver evaluates OpenSim's path at the pose itself and so sees the seam as the discontinuity it is.
 :class:`OsimGeometry` offers the same interface as ``MuscleGeometry`` (so an
 :class:`~cuffguard.muscles.rmr.RMRSolver` takes either) with OpenSim's own lengths, moment arms and
-pull directions (:meth:`OsimShoulder.geometry`, the sampler the table is built from) at every call.
-It costs ≈ 15 ms per pose, so it serves comparisons (``cuffguard muscles compare-peer --geometry
-opensim``), never the 1 kHz path. With ``where="seams"`` (``--geometry hybrid``) OpenSim is asked
-only in the table cells next to a seam (:func:`seam_cells`) and the table answers elsewhere, where
-it agrees with OpenSim to hundredths of a millimetre (docs/validation.md): the same answers at most
-of the cost of the table. Needs the optional ``opensim`` extra and the reference model.
+pull directions at every call: the lengths and directions the table is sampled from, and the moment
+arms of OpenSim's own force application (:class:`~cuffguard.modeltools.osim_path_forces.PathForces`,
+identical to ``computeMomentArm`` and ≈ 5× cheaper). It costs ≈ 2–4 ms per pose, so it serves
+comparisons (``cuffguard muscles compare-peer --geometry opensim``), never the 1 kHz path. With
+``where="rough"`` (``--geometry hybrid``) OpenSim computes, at each pose, only the muscles whose
+table cell is not smooth for them (:func:`rough_muscles`: a second difference of the muscle's
+length, moment arms or pull direction above :data:`ROUGH_LIMITS` at a corner node, i.e. a
+trilinear error bound of ≈ 1/8 of it; ≈ 20 % of muscle–cell pairs), and the table answers for the
+rest (docs/validation.md). Needs the optional ``opensim`` extra and the reference model.
 """
 
 from __future__ import annotations
@@ -22,32 +25,47 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from cuffguard.modeltools.osim_path_forces import PathForces
 from cuffguard.modeltools.osim_sampler import OsimShoulder
 from cuffguard.muscles.geometry import GeometrySample, MuscleGeometry
 from cuffguard.muscles.table import GeometryTable
 
-#: A table node is next to a seam when a moment arm's second difference along an axis exceeds this
-#: [m]. Away from seams they stay below ≈ 0.6 mm per 5° step (median); seams give 5–80 mm.
-SEAM_SECOND_DIFFERENCE_M = 2e-3
-WHERE = ("everywhere", "seams")
+#: Largest second difference along any axis at a cell's corner nodes for which the table answers
+#: for a muscle in ``where="rough"``: length [m], moment arm [m], pull direction [-]. Trilinear
+#: interpolation errs by ≈ 1/8 of it (≤ 0.06 mm, ≤ 0.0013); the peer comparison at the looser
+#: (1 mm, 1 mm, 0.02) missed by 0.18 at a pose where the cone is active and muscles saturate.
+ROUGH_LIMITS: tuple[float, float, float] = (5e-4, 5e-4, 0.01)
+WHERE = ("everywhere", "rough")
 
 #: Nudges tried [rad] when OpenSim's wrapping fails at a pose (as the table builder does).
 NUDGE_RAD = 1e-3
 NUDGE_TRIES = 5
 
 
-def seam_cells(table: GeometryTable, threshold_m: float = SEAM_SECOND_DIFFERENCE_M) -> NDArray[np.bool_]:
-    """Cells (grid shape − 1 per axis) with a corner node where any muscle's moment arm has a second
-    difference above ``threshold_m`` along any axis: where interpolation may smooth a seam."""
-    arms = np.asarray(table.moment_arms)
-    shape = arms.shape[:3]
-    node = np.zeros(shape, dtype=bool)
+def _node_second_difference(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(grid..., n) largest |second difference| along any axis (and component) per node and muscle;
+    0 on the faces where an axis has no neighbour on both sides."""
+    arr = values.reshape(*values.shape[:4], -1)
+    node = np.zeros(arr.shape[:4])
     for d in range(3):
-        second = np.abs(np.diff(arms, n=2, axis=d)).max(axis=(-1, -2))
         inner = [slice(None)] * 3
         inner[d] = slice(1, -1)
-        node[tuple(inner)] |= second > threshold_m
-    cells = np.zeros(tuple(s - 1 for s in shape), dtype=bool)
+        node[tuple(inner)] = np.maximum(node[tuple(inner)], np.abs(np.diff(arr, n=2, axis=d)).max(axis=-1))
+    return node
+
+
+def rough_muscles(table: GeometryTable, limits: tuple[float, float, float] = ROUGH_LIMITS) -> NDArray[np.bool_]:
+    """(cells per axis..., n): where a muscle's length, moment arms or pull direction has a second
+    difference above ``limits`` (m, m, -) at any of the cell's 8 corner nodes, so that the table's
+    interpolation may be off by more than ≈ 1/8 of it (a wrapping seam, or strong curvature)."""
+    n = len(table.names)
+    fields = (np.asarray(table.lengths).reshape(*table.grid_shape, n, 1), np.asarray(table.moment_arms),
+              np.asarray(table.directions))
+    node = np.zeros((*table.grid_shape, n), dtype=bool)
+    for values, limit in zip(fields, limits, strict=True):
+        node |= _node_second_difference(values) > limit
+    shape = node.shape
+    cells = np.zeros((shape[0] - 1, shape[1] - 1, shape[2] - 1, n), dtype=bool)
     for a in (0, 1):
         for b in (0, 1):
             for c in (0, 1):
@@ -63,8 +81,10 @@ class OsimGeometry:
     Where OpenSim's wrapping fails at a pose (a length metres off,
     :data:`~cuffguard.modeltools.osim_sampler.WRAP_FAILURE_M`) the pose is nudged by up to
     :data:`NUDGE_RAD` as in the table's build; if it keeps failing, the table's interpolated value
-    is used and :attr:`fallbacks` counts it. ``where``: "everywhere" (OpenSim at every pose) or
-    "seams" (OpenSim only inside :func:`seam_cells`; :attr:`exact_calls` counts).
+    is used and :attr:`fallbacks` counts it. ``where``: "everywhere" (OpenSim for every muscle at every
+    pose) or "rough" (OpenSim for the muscles :func:`rough_muscles` flags in the pose's cell, the
+    table for the rest). :attr:`exact_calls` counts the poses OpenSim was asked at,
+    :attr:`exact_muscles` the muscles it computed in all.
     """
 
     def __init__(self, table: GeometryTable, osim_path: str | os.PathLike, where: str = "everywhere") -> None:
@@ -72,22 +92,26 @@ class OsimGeometry:
             raise ValueError(f"where must be one of {WHERE}, got {where!r}")
         self.table = table
         self.where = where
-        self._seams = seam_cells(table) if where == "seams" else None
+        self._rough = rough_muscles(table) if where == "rough" else None
         self._interp = MuscleGeometry(table)
         self._osim = OsimShoulder(osim_path)
+        self._forces = PathForces(self._osim)
         if tuple(self._osim.names) != tuple(table.names):
             raise ValueError("the model's muscles differ from the table's (names or order)")
         self.names: tuple[str, ...] = table.names
         self.f_max_n: NDArray[np.float64] = self._interp.f_max_n
         self._median = np.median(np.asarray(table.lengths).reshape(-1, len(self.names)), axis=0)
         self._rng = np.random.default_rng(1)
+        self._all = np.arange(len(self.names))
         self.fallbacks = 0
         self.exact_calls = 0
+        self.exact_muscles = 0
 
-    def _needs_exact(self, qc: NDArray[np.float64]) -> bool:
-        if self._seams is None:
-            return True
-        return bool(self._seams[self._interp.cell_of(qc.tolist())])
+    def _exact_muscles(self, qc: NDArray[np.float64]) -> NDArray[np.intp]:
+        """Indices of the muscles OpenSim computes at the clamped pose ``qc``."""
+        if self._rough is None:
+            return self._all
+        return np.flatnonzero(self._rough[self._interp.cell_of(qc.tolist())])
 
     @property
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -103,16 +127,31 @@ class OsimGeometry:
         return self._interp.clamp_fast(q)
 
     def _exact(self, qc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        if not self._needs_exact(qc):
-            g = self._interp.evaluate(qc)
-            return g.lengths_m, g.moment_arms_m, g.directions
-        self.exact_calls += 1
-        geo = self._osim.valid_geometry(qc, self._median, self._rng, NUDGE_RAD, NUDGE_TRIES)
-        if geo is not None:
-            return geo
-        self.fallbacks += 1
+        which = self._exact_muscles(qc)
+        if len(which) == len(self._all):
+            lengths, arms, dirs = self._opensim(qc, which) or self._table(qc)
+            return lengths, arms, dirs
+        lengths, arms, dirs = self._table(qc)
+        if len(which):
+            geo = self._opensim(qc, which)
+            if geo is not None:
+                lengths[which], arms[which], dirs[which] = geo
+        return lengths, arms, dirs
+
+    def _table(self, qc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         g = self._interp.evaluate(qc)
         return g.lengths_m, g.moment_arms_m, g.directions
+
+    def _opensim(self, qc: NDArray[np.float64], which: NDArray[np.intp]) -> tuple | None:
+        """OpenSim's geometry of the muscles ``which`` at ``qc`` (nudged where its wrapping fails), or
+        None (counted in :attr:`fallbacks`) when it keeps failing."""
+        self.exact_calls += 1
+        self.exact_muscles += len(which)
+        geo = self._osim.valid_geometry(qc, self._median[which], self._rng, NUDGE_RAD, NUDGE_TRIES,
+                                        evaluate=lambda q: self._forces.geometry(q, which))
+        if geo is None:
+            self.fallbacks += 1
+        return geo
 
     def evaluate(self, q: ArrayLike) -> GeometrySample:
         """OpenSim's lengths [m], moment arms [m] and pull directions at pose ``q`` [rad] (clamped)."""
@@ -126,4 +165,4 @@ class OsimGeometry:
         return np.hstack([lengths[:, None], arms, dirs])
 
 
-__all__ = ["OsimGeometry", "seam_cells"]
+__all__ = ["ROUGH_LIMITS", "OsimGeometry", "rough_muscles"]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import datetime
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -96,13 +96,16 @@ class OsimShoulder:
         return lengths, arms, dirs
 
     def valid_geometry(self, q: Sequence[float] | np.ndarray, ref_lengths: np.ndarray, rng: np.random.Generator,
-                       nudge_rad: float, tries: int, exact_first: bool = True) -> tuple | None:
-        """:meth:`geometry` where OpenSim's wrapping succeeds: at ``q`` itself (``exact_first``), then at
-        up to ``tries`` poses nudged by ±``nudge_rad``; a result is valid when every length lies within
-        :data:`WRAP_FAILURE_M` of ``ref_lengths``. None if every attempt failed."""
+                       nudge_rad: float, tries: int, exact_first: bool = True,
+                       evaluate: Callable[[np.ndarray], tuple] | None = None) -> tuple | None:
+        """:meth:`geometry` (or ``evaluate``, a function with its signature and results) where OpenSim's
+        wrapping succeeds: at ``q`` itself (``exact_first``), then at up to ``tries`` poses nudged by
+        ±``nudge_rad``; a result is valid when every length lies within :data:`WRAP_FAILURE_M` of
+        ``ref_lengths``. None if every attempt failed."""
         q = np.asarray(q, dtype=float)
+        evaluate = evaluate or self.geometry
         for k in range(0 if exact_first else 1, tries + 1):
-            geo = self.geometry(q if k == 0 else q + rng.uniform(-nudge_rad, nudge_rad, 3))
+            geo = evaluate(q if k == 0 else q + rng.uniform(-nudge_rad, nudge_rad, 3))
             if np.all(np.abs(geo[0] - ref_lengths) <= WRAP_FAILURE_M):
                 return geo
         return None

@@ -4,7 +4,8 @@ Edge tool for the comparison in docs/validation.md: nothing of the peer is part 
 The peer's folder is put on ``sys.path`` of a *child* Python process (its modules import each other
 by bare name), which loads the reference model with OpenSim, solves each pose with the settings of
 issue 12 (zero speed and acceleration, no external force, glenohumeral stability on, activation
-dynamics off, activation weights 1 and reserve weight 10 on the three coordinate actuators) and
+dynamics off, activation weights 1 and reserve weight 10 on the three coordinate actuators; by
+default each pose from the peer's own first guess, see :func:`run_peer`) and
 prints one JSON document: activations (N, n), reserve generalized forces (N, 3) [N·m], per-pose
 success flags, the peer's own GH angle [deg], and seconds per solve. Poses in and out in radians.
 """
@@ -51,7 +52,8 @@ def missing_reason() -> str | None:
     return None
 
 
-# The child's program: only calls into the peer's public class as its README shows.
+# The child's program: calls into the peer's public class as its README shows; for independent poses
+# it also resets the class's initial guess (its x0 attribute, which each solve overwrites).
 _CHILD = r"""
 import json, sys, time
 import numpy as np
@@ -69,12 +71,15 @@ n_mus = solver.muscleNum
 weights = np.concatenate((np.ones(n_mus), cfg["reserve_weight"] * np.ones(n_act - n_mus)))
 solver.setObjective(peer_objectives.ActSquared(weights))
 names = list(solver.coordinateFreeNames)
+first_guess = np.array(solver.x0, dtype=float)
 order = [names.index(c) for c in cfg["coordinates"]]
 acts, res, ok, gh, secs = [], [], [], [], []
 for q in cfg["poses"]:
     pos = np.zeros(len(names))
     for k, i in enumerate(order):
         pos[i] = q[k]
+    if cfg["independent"]:
+        solver.x0 = first_guess.copy()
     t0 = time.perf_counter()
     x, _, info = solver.solve(0.0, pos, np.zeros(len(names)), np.zeros(len(names)))
     secs.append(time.perf_counter() - t0)
@@ -92,8 +97,15 @@ print(json.dumps({"muscles": list(solver.muscleNames), "activations": acts, "res
 """
 
 
-def run_peer(poses: ArrayLike, reserve_weight: float = 10.0, timeout_s: float = 3600.0) -> dict:
-    """Solve ``poses`` (N, 3) [rad] with the peer in a child process; RuntimeError if it cannot run."""
+def run_peer(poses: ArrayLike, reserve_weight: float = 10.0, timeout_s: float = 3600.0,
+             independent: bool = True) -> dict:
+    """Solve ``poses`` (N, 3) [rad] with the peer in a child process; RuntimeError if it cannot run.
+
+    The peer starts each solve from the previous one's answer (its time-series warm start). For
+    ``independent`` static poses every solve starts from the peer's own first guess instead, as its
+    first frame does: from an unrelated pose's answer its SLSQP can stop at a point several times
+    costlier that it reports as success (docs/validation.md).
+    """
     from cuffguard.modeltools.defaults import reference_model_path
     from cuffguard.muscles.table import COORDINATES
 
@@ -104,7 +116,7 @@ def run_peer(poses: ArrayLike, reserve_weight: float = 10.0, timeout_s: float = 
     if poses.ndim != 2 or poses.shape[1] != 3 or not np.all(np.isfinite(poses)):
         raise ValueError(f"poses must be a finite (N, 3) array in rad, got shape {poses.shape}")
     cfg = {"peer_dir": str(peer_dir()), "model": reference_model_path(), "coordinates": list(COORDINATES),
-           "poses": poses.tolist(), "reserve_weight": float(reserve_weight)}
+           "poses": poses.tolist(), "reserve_weight": float(reserve_weight), "independent": bool(independent)}
     proc = subprocess.run([sys.executable, "-c", _CHILD], input=json.dumps(cfg), capture_output=True,
                           text=True, timeout=timeout_s, cwd=str(peer_dir()), check=False)
     if proc.returncode != 0:

@@ -47,7 +47,7 @@ def random_poses(count: int, seed: int) -> np.ndarray:
 
 
 #: Our geometry sources: the interpolated 5° table (the real-time path), OpenSim at the exact pose,
-#: or OpenSim only in the table's seam cells ("hybrid", :class:`OsimGeometry` ``where="seams"``).
+#: or OpenSim only for the muscles whose table cell is rough ("hybrid", :class:`OsimGeometry` ``where="rough"``).
 GEOMETRIES: tuple[str, ...] = ("table", "opensim", "hybrid")
 
 
@@ -69,9 +69,21 @@ def _solver(geometry: str, options: dict) -> RMRSolver:
     model = reference_model_path()
     if model is None:
         raise RuntimeError("geometry 'opensim' needs the reference model (../shared/reference)")
-    where = "everywhere" if geometry == "opensim" else "seams"
+    where = "everywhere" if geometry == "opensim" else "rough"
     # OsimGeometry has MuscleGeometry's interface (duck-typed), not its class.
     return RMRSolver(OsimGeometry(table, model, where), ShoulderArm(table), opts)  # type: ignore[arg-type]
+
+
+#: In the hybrid mode a pose is solved again with OpenSim's geometry for every muscle when the first
+#: answer leans on the reserves by more than this [N·m]: muscles saturate there, the optimum is flat,
+#: and the table's ≤ 0.06 mm of interpolation error moved cuff activations by up to 0.135 (seed 42).
+RESOLVE_RESERVE_NM = 1.0
+
+
+def _reset_counts(solver: RMRSolver) -> None:
+    """Count the poses solved from now on, not the solver's own set-up evaluation."""
+    geo = solver.geometry
+    geo.exact_calls = geo.exact_muscles = geo.fallbacks = 0  # type: ignore[attr-defined]
 
 
 def solve_ours(poses: ArrayLike, geometry: str = "table", stats: dict | None = None,
@@ -80,21 +92,35 @@ def solve_ours(poses: ArrayLike, geometry: str = "table", stats: dict | None = N
 
     ``geometry``: "table" (the interpolated table, as in sessions), "opensim" (OpenSim's path at
     the exact pose, :class:`~cuffguard.modeltools.osim_geometry.OsimGeometry`; the solve time then
-    includes OpenSim's ≈ 15 ms geometry evaluation) or "hybrid" (OpenSim only in the table's seam
-    cells, the table elsewhere). ``stats``, when given, receives how often OpenSim was asked
-    (``geometry_exact_calls``) and how often its wrapping failed so that the table answered instead
-    (``geometry_fallbacks``).
+    includes OpenSim's ≈ 3 ms geometry evaluation) or "hybrid" (OpenSim only for the muscles whose
+    table cell is rough, the table for the rest; a pose whose reserves exceed
+    :data:`RESOLVE_RESERVE_NM` is solved again with OpenSim for every muscle, and its time counts
+    both solves). ``stats``, when given, receives at how many poses OpenSim was asked
+    (``geometry_exact_calls``), its muscle evaluations per pose and muscle
+    (``geometry_exact_fraction``), the hybrid re-solves (``exact_resolves``) and how often its
+    wrapping failed so that the table answered instead (``geometry_fallbacks``).
     """
     solver = _solver(geometry, options)
-    acts, secs = [], []
+    solvers = [solver] if geometry == "table" else [solver, _solver("opensim", options)]
+    if geometry != "table":
+        for sv in solvers:
+            _reset_counts(sv)
+    acts, secs, resolves = [], [], 0
     for q in np.asarray(poses, dtype=float):
         t0 = time.perf_counter()
         r = solver.solve(q)
+        if geometry == "hybrid" and not (r.ok and float(np.max(np.abs(r.reserves_nm))) <= RESOLVE_RESERVE_NM):
+            r = solvers[1].solve(q)
+            resolves += 1
         secs.append(time.perf_counter() - t0)
         acts.append(r.activations)
     if stats is not None and geometry != "table":
-        stats["geometry_exact_calls"] = solver.geometry.exact_calls  # type: ignore[attr-defined]
-        stats["geometry_fallbacks"] = solver.geometry.fallbacks  # type: ignore[attr-defined]
+        geos = [sv.geometry for sv in solvers]
+        stats["geometry_exact_calls"] = sum(g.exact_calls for g in geos)  # type: ignore[attr-defined]
+        stats["geometry_fallbacks"] = sum(g.fallbacks for g in geos)  # type: ignore[attr-defined]
+        muscles = sum(g.exact_muscles for g in geos)  # type: ignore[attr-defined]
+        stats["geometry_exact_fraction"] = round(muscles / (len(acts) * len(solver.names)), 4)
+        stats["exact_resolves"] = resolves
     return np.array(acts), np.array(secs), list(solver.names)
 
 
@@ -116,34 +142,74 @@ def metrics(ours: np.ndarray, peer: np.ndarray, names: list[str]) -> dict:
     }
 
 
-def peer_results(poses: np.ndarray, cache: pathlib.Path | None = None) -> dict:
-    """The peer's results at ``poses``, from ``cache`` (a JSON file) when it holds exactly these poses."""
+def peer_results(poses: np.ndarray, cache: pathlib.Path | None = None, independent: bool = True) -> dict:
+    """The peer's results at ``poses`` (each from its own first guess when ``independent``, see
+    :func:`~cuffguard.modeltools.peer.run_peer`), from ``cache`` (a JSON file) when it holds
+    exactly these poses solved the same way."""
     from cuffguard.modeltools.peer import run_peer
 
     if cache is not None and cache.is_file():
         data = json.loads(cache.read_text())
-        if np.array_equal(np.asarray(data["poses"]), poses):
-            out = {k: np.asarray(v) for k, v in data.items() if k not in ("muscles", "poses")}
+        # Files from before the flag existed were warm-started runs.
+        if np.array_equal(np.asarray(data["poses"]), poses) and bool(data.get("independent", False)) == independent:
+            out = {k: np.asarray(v) for k, v in data.items() if k not in ("muscles", "poses", "independent")}
             out["success"] = out["success"].astype(bool)
             return {**out, "muscles": data["muscles"]}
-    peer = run_peer(poses, reserve_weight=PEER_RESERVE_WEIGHT)
+    peer = run_peer(poses, reserve_weight=PEER_RESERVE_WEIGHT, independent=independent)
     if cache is not None:
         cache.parent.mkdir(parents=True, exist_ok=True)
         plain = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in peer.items()}
-        cache.write_text(json.dumps({**plain, "poses": poses.tolist()}))
+        cache.write_text(json.dumps({**plain, "poses": poses.tolist(), "independent": independent}))
     return peer
 
 
+#: How the peer starts each static pose: "fresh" (from its own first guess, as its first frame),
+#: "warm" (from the previous pose's answer, its time-series behaviour) or "best" (both, keeping per
+#: pose the answer with the lower objective). From either start its SLSQP sometimes stops, reporting
+#: success, at a point 1.2–7× costlier than the other start finds (docs/validation.md).
+PEER_STARTS: tuple[str, ...] = ("best", "fresh", "warm")
+
+
+def peer_objective(peer: dict) -> np.ndarray:
+    """The peer's objective Σ a² + w Σ r² per pose (w = :data:`PEER_RESERVE_WEIGHT`; inf where it failed)."""
+    cost = np.sum(peer["activations"] ** 2, axis=1) + PEER_RESERVE_WEIGHT * np.sum(peer["reserves_nm"] ** 2, axis=1)
+    return np.where(peer["success"], cost, np.inf)
+
+
+def peer_answers(poses: np.ndarray, seed: int, cache_dir: str | os.PathLike | None, start: str) -> dict:
+    """The peer's results at ``poses`` for a :data:`PEER_STARTS` mode, cached per start in ``cache_dir``
+    (``peer-<seed>-<count>[-warm].json``). "best" adds ``starts_differ``: the poses where the two
+    starts' objectives differ by more than 1 %."""
+    if start not in PEER_STARTS:
+        raise ValueError(f"peer start must be one of {PEER_STARTS}, got {start!r}")
+    runs = {}
+    for kind in (("fresh", "warm") if start == "best" else (start,)):
+        name = f"peer-{seed}-{len(poses)}{'-warm' if kind == 'warm' else ''}.json"
+        cache = pathlib.Path(cache_dir) / name if cache_dir is not None else None
+        runs[kind] = peer_results(poses, cache, independent=kind == "fresh")
+    if start != "best":
+        return runs[start]
+    fresh, warm = runs["fresh"], runs["warm"]
+    cost_f, cost_w = peer_objective(fresh), peer_objective(warm)
+    take_warm = cost_w < cost_f
+    best = {k: np.where(take_warm.reshape(-1, *([1] * (np.ndim(fresh[k]) - 1))), warm[k], fresh[k])
+            for k in ("activations", "reserves_nm", "success", "gh_angle_deg")}
+    both = np.isfinite(cost_f) & np.isfinite(cost_w)
+    differ = both & (np.abs(cost_f - cost_w) > 0.01 * np.minimum(cost_f, cost_w))
+    # Timing: the fresh run's (one solve of a static pose from scratch).
+    return {**best, "seconds": fresh["seconds"], "muscles": fresh["muscles"], "starts_differ": int(differ.sum())}
+
+
 def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.PathLike | None = None,
-                      geometry: str = "table", **options) -> dict:
+                      geometry: str = "table", peer_start: str = "best", **options) -> dict:
     """Run both solvers at ``count`` random poses; the report of :func:`metrics` plus timing.
 
-    With ``cache_dir`` the peer's results are kept there (``peer-<seed>-<count>.json``) and reused,
-    so other settings of ours can be compared without re-running the peer (≈ 1 s per pose).
+    ``peer_start``: see :data:`PEER_STARTS`. With ``cache_dir`` the peer's results are kept there
+    and reused, so other settings of ours can be compared without re-running the peer (≈ 0.15 s
+    per pose and start).
     """
     poses = random_poses(count, seed)
-    cache = pathlib.Path(cache_dir) / f"peer-{seed}-{count}.json" if cache_dir is not None else None
-    peer = peer_results(poses, cache)
+    peer = peer_answers(poses, seed, cache_dir, peer_start)
     stats: dict = {}
     ours, secs, names = solve_ours(poses, geometry, stats, **options)
     if list(peer["muscles"]) != names:
@@ -151,7 +217,8 @@ def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.Pat
     peer_acts = np.where(peer["success"][:, None], peer["activations"], np.nan)
     report = metrics(ours, peer_acts, names)
     report.update({
-        **stats, "poses": count, "seed": seed, "geometry": geometry, "peer_failed": int(np.sum(~peer["success"])),
+        **stats, "poses": count, "seed": seed, "geometry": geometry, "peer_start": peer_start,
+        "peer_starts_differ": peer.get("starts_differ"), "peer_failed": int(np.sum(~peer["success"])),
         "peer_solve_ms_median": float(np.median(peer["seconds"]) * 1e3),
         "ours_solve_us_median": float(np.median(secs) * 1e6),
         "speed_ratio": float(np.median(peer["seconds"]) / np.median(secs)),
@@ -162,5 +229,5 @@ def compare_with_peer(count: int = 40, seed: int = 2026, cache_dir: str | os.Pat
     return report
 
 
-__all__ = ["CUFF_BUNDLES", "GEOMETRIES", "TARGETS", "compare_with_peer", "metrics", "random_poses", "solve_ours",
-           "targets_met"]
+__all__ = ["CUFF_BUNDLES", "GEOMETRIES", "PEER_STARTS", "RESOLVE_RESERVE_NM", "TARGETS", "compare_with_peer",
+           "metrics", "peer_answers", "peer_objective", "random_poses", "solve_ours", "targets_met"]

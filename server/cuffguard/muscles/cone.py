@@ -60,9 +60,12 @@ def cone_basis(axis: Array) -> tuple[Array, Array]:
     """Unit vectors u, w with (u, w, axis) orthonormal for a unit ``axis``: the azimuth reference of
     the pyramid's faces and of the circular cone's solvers (:mod:`~cuffguard.muscles.rmr_circular`,
     :mod:`~cuffguard.muscles.rmr_cuts`)."""
-    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    return u, np.cross(axis, u)
+    # Plain floats: the circular solvers call this every frame, and np.cross costs ~10× more at this size.
+    ax, ay, az = (float(v) for v in axis)
+    ux, uy, uz = (0.0, az, -ay) if abs(ax) < 0.9 else (-az, 0.0, ax)  # axis × e_x, or axis × e_y
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux / norm, uy / norm, uz / norm
+    return np.array([ux, uy, uz]), np.array([ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux])
 
 
 def stability_cone(head_center: ArrayLike, glenoid_center: ArrayLike, glenoid_edge: ArrayLike,
