@@ -7,6 +7,7 @@ Small targets (0.02) keep each session to seconds. The server uses a coarse 15°
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import csv
 import io
 import json
@@ -256,6 +257,23 @@ def _robot_modes(zenoh: str, device: str, seconds: float) -> list[tuple[int, str
     return seen
 
 
+@contextlib.contextmanager
+def _watching_robot_modes(zenoh: str, device: str) -> Iterator[list[tuple[int, str]]]:
+    """(t_ns, mode) of the robot's states, collected while the block runs: subscribed before it
+    starts, so the first state after an action is seen however long the connection took to open."""
+    from cuffguard.bus import keys
+
+    seen: list[tuple[int, str]] = []
+    with open_connection(BusConfig(connect=(zenoh,))) as bus:
+        sub = bus.declare_subscriber(keys.key("robot_state", device),
+                                     lambda s: seen.append(_mode(s.payload.to_bytes())))
+        wait_for(lambda: seen, what="robot states on the bus")
+        try:
+            yield seen
+        finally:
+            sub.undeclare()
+
+
 def _mode(payload: bytes) -> tuple[int, str]:
     msg = codec.decode(payload, RobotState)
     return msg.t_ns, msg.mode
@@ -272,8 +290,9 @@ def test_pause_holds_the_robot_compliantly_and_resume_continues(clinic, kuka) ->
     sid = clinic.session("robot", kuka, targets=LARGE)
     assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
     wait_for(lambda: clinic.api("GET", f"/sessions/{sid}/events").json()[-1]["t_s"] >= 0, what="running")
-    assert clinic.api("POST", f"/sessions/{sid}/pause").json()["state"] == "paused"
-    modes = _robot_modes(clinic.zenoh, kuka, 1.0)
+    with _watching_robot_modes(clinic.zenoh, kuka) as modes:
+        assert clinic.api("POST", f"/sessions/{sid}/pause").json()["state"] == "paused"
+        wait_for(lambda: any(m == "compliant_hold" for _, m in modes), timeout_s=5, what="compliant hold")
     paused_at = _event_wall_t(clinic.db, sid, "pause")
     hold = [t for t, m in modes if m == "compliant_hold"]
     assert hold, "no heartbeats while paused → the robot's watchdog holds compliantly"

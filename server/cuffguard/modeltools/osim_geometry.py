@@ -92,7 +92,7 @@ class OsimGeometry:
             raise ValueError(f"where must be one of {WHERE}, got {where!r}")
         self.table = table
         self.where = where
-        self._rough = rough_muscles(table) if where == "rough" else None
+        self._rough: NDArray[np.bool_] | None = None
         self._interp = MuscleGeometry(table)
         self._osim = OsimShoulder(osim_path)
         self._forces = PathForces(self._osim)
@@ -103,13 +103,27 @@ class OsimGeometry:
         self._median = np.median(np.asarray(table.lengths).reshape(-1, len(self.names)), axis=0)
         self._rng = np.random.default_rng(1)
         self._all = np.arange(len(self.names))
+        # OpenSim's rows (n, 7) at the last pose asked and which of them it computed: switching
+        # ``where`` to "everywhere" at the same pose (a re-solve) computes only the others.
+        self._last_q: tuple[float, ...] | None = None
+        self._last_rows = np.zeros((len(self.names), 7))
+        self._last_known = np.zeros(len(self.names), dtype=bool)
         self.fallbacks = 0
         self.exact_calls = 0
         self.exact_muscles = 0
+        self.set_where(where)
+
+    def set_where(self, where: str) -> None:
+        """Switch between "everywhere" and "rough" (see the class docstring)."""
+        if where not in WHERE:
+            raise ValueError(f"where must be one of {WHERE}, got {where!r}")
+        if where == "rough" and self._rough is None:
+            self._rough = rough_muscles(self.table)
+        self.where = where
 
     def _exact_muscles(self, qc: NDArray[np.float64]) -> NDArray[np.intp]:
         """Indices of the muscles OpenSim computes at the clamped pose ``qc``."""
-        if self._rough is None:
+        if self.where == "everywhere" or self._rough is None:
             return self._all
         return np.flatnonzero(self._rough[self._interp.cell_of(qc.tolist())])
 
@@ -127,15 +141,20 @@ class OsimGeometry:
         return self._interp.clamp_fast(q)
 
     def _exact(self, qc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        key = tuple(qc.tolist())
+        if key != self._last_q:
+            self._last_q, self._last_known[:] = key, False
         which = self._exact_muscles(qc)
-        if len(which) == len(self._all):
-            lengths, arms, dirs = self._opensim(qc, which) or self._table(qc)
-            return lengths, arms, dirs
-        lengths, arms, dirs = self._table(qc)
-        if len(which):
-            geo = self._opensim(qc, which)
+        missing = which[~self._last_known[which]]
+        if len(missing):
+            geo = self._opensim(qc, missing)
             if geo is not None:
-                lengths[which], arms[which], dirs[which] = geo
+                self._last_rows[missing] = np.hstack([geo[0][:, None], geo[1], geo[2]])
+                self._last_known[missing] = True
+        lengths, arms, dirs = self._table(qc)
+        done = which[self._last_known[which]]
+        rows = self._last_rows[done]
+        lengths[done], arms[done], dirs[done] = rows[:, 0], rows[:, 1:4], rows[:, 4:7]
         return lengths, arms, dirs
 
     def _table(self, qc: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 if TYPE_CHECKING:
+    from cuffguard.modeltools.osim_geometry import OsimGeometry
     from cuffguard.muscles.rmr import RMRSolver
 
 #: Rotator-cuff bundles of the reference model (Seth et al. 2019 naming).
@@ -51,7 +52,8 @@ def random_poses(count: int, seed: int) -> np.ndarray:
 GEOMETRIES: tuple[str, ...] = ("table", "opensim", "hybrid")
 
 
-def _solver(geometry: str, options: dict) -> RMRSolver:
+def _solver(geometry: str, options: dict) -> tuple[RMRSolver, OsimGeometry | None]:
+    """Our solver for a :data:`GEOMETRIES` mode, and its OpenSim geometry (None for the table)."""
     from cuffguard.biomech.shoulder_dynamics import ShoulderArm
     from cuffguard.modeltools.defaults import reference_model_path
     from cuffguard.modeltools.table_io import load_table
@@ -63,27 +65,21 @@ def _solver(geometry: str, options: dict) -> RMRSolver:
     opts = RMROptions(**{"reserve_weight": PEER_RESERVE_WEIGHT, **options})
     table = load_table()
     if geometry == "table":
-        return RMRSolver(MuscleGeometry(table), ShoulderArm(table), opts)
+        return RMRSolver(MuscleGeometry(table), ShoulderArm(table), opts), None
     from cuffguard.modeltools.osim_geometry import OsimGeometry
 
     model = reference_model_path()
     if model is None:
         raise RuntimeError("geometry 'opensim' needs the reference model (../shared/reference)")
-    where = "everywhere" if geometry == "opensim" else "rough"
+    geo = OsimGeometry(table, model, "everywhere" if geometry == "opensim" else "rough")
     # OsimGeometry has MuscleGeometry's interface (duck-typed), not its class.
-    return RMRSolver(OsimGeometry(table, model, where), ShoulderArm(table), opts)  # type: ignore[arg-type]
+    return RMRSolver(geo, ShoulderArm(table), opts), geo  # type: ignore[arg-type]
 
 
 #: In the hybrid mode a pose is solved again with OpenSim's geometry for every muscle when the first
 #: answer leans on the reserves by more than this [N·m]: muscles saturate there, the optimum is flat,
 #: and the table's ≤ 0.06 mm of interpolation error moved cuff activations by up to 0.135 (seed 42).
 RESOLVE_RESERVE_NM = 1.0
-
-
-def _reset_counts(solver: RMRSolver) -> None:
-    """Count the poses solved from now on, not the solver's own set-up evaluation."""
-    geo = solver.geometry
-    geo.exact_calls = geo.exact_muscles = geo.fallbacks = 0  # type: ignore[attr-defined]
 
 
 def solve_ours(poses: ArrayLike, geometry: str = "table", stats: dict | None = None,
@@ -100,26 +96,28 @@ def solve_ours(poses: ArrayLike, geometry: str = "table", stats: dict | None = N
     (``geometry_exact_fraction``), the hybrid re-solves (``exact_resolves``) and how often its
     wrapping failed so that the table answered instead (``geometry_fallbacks``).
     """
-    solver = _solver(geometry, options)
-    solvers = [solver] if geometry == "table" else [solver, _solver("opensim", options)]
-    if geometry != "table":
-        for sv in solvers:
-            _reset_counts(sv)
+    solver, geo = _solver(geometry, options)
+    if geo is not None:  # count the poses below, not the solver's own set-up evaluation
+        geo.exact_calls = geo.exact_muscles = geo.fallbacks = 0
     acts, secs, resolves = [], [], 0
     for q in np.asarray(poses, dtype=float):
         t0 = time.perf_counter()
         r = solver.solve(q)
-        if geometry == "hybrid" and not (r.ok and float(np.max(np.abs(r.reserves_nm))) <= RESOLVE_RESERVE_NM):
-            r = solvers[1].solve(q)
+        if geo is not None and geometry == "hybrid" and not (
+                r.ok and float(np.max(np.abs(r.reserves_nm))) <= RESOLVE_RESERVE_NM):
+            # Same pose: OpenSim adds only the muscles the first solve took from the table.
+            geo.set_where("everywhere")
+            try:
+                r = solver.solve(q)
+            finally:
+                geo.set_where("rough")
             resolves += 1
         secs.append(time.perf_counter() - t0)
         acts.append(r.activations)
-    if stats is not None and geometry != "table":
-        geos = [sv.geometry for sv in solvers]
-        stats["geometry_exact_calls"] = sum(g.exact_calls for g in geos)  # type: ignore[attr-defined]
-        stats["geometry_fallbacks"] = sum(g.fallbacks for g in geos)  # type: ignore[attr-defined]
-        muscles = sum(g.exact_muscles for g in geos)  # type: ignore[attr-defined]
-        stats["geometry_exact_fraction"] = round(muscles / (len(acts) * len(solver.names)), 4)
+    if stats is not None and geo is not None:
+        stats["geometry_exact_calls"] = geo.exact_calls
+        stats["geometry_fallbacks"] = geo.fallbacks
+        stats["geometry_exact_fraction"] = round(geo.exact_muscles / (len(acts) * len(solver.names)), 4)
         stats["exact_resolves"] = resolves
     return np.array(acts), np.array(secs), list(solver.names)
 
