@@ -113,6 +113,14 @@ def test_hybrid_geometry_asks_opensim_only_for_rough_muscles(table, exact) -> No
     np.testing.assert_array_equal(got.lengths_m[~which], tab.lengths_m[~which])
     np.testing.assert_array_equal(got.directions[~which], tab.directions[~which])
     assert hybrid.exact_calls == 1 and hybrid.exact_muscles == int(which.sum())
+    # Switched to "everywhere" at the same pose (the re-solve), OpenSim adds only the other muscles.
+    hybrid.set_where("everywhere")
+    full = hybrid.evaluate(q)
+    assert hybrid.exact_calls == 2 and hybrid.exact_muscles == len(table.names)
+    np.testing.assert_allclose(full.moment_arms_m, ref.moment_arms_m, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(full.lengths_m, ref.lengths_m)
+    hybrid.set_where("rough")
+    np.testing.assert_array_equal(hybrid.evaluate(q).lengths_m[~which], tab.lengths_m[~which])
     with pytest.raises(ValueError, match="where"):
         OsimGeometry(table, reference_model_path(), where="sometimes")
 

@@ -32,8 +32,8 @@ from cuffguard.muscles.table import GeometryTable
 
 #: Largest second difference along any axis at a cell's corner nodes for which the table answers
 #: for a muscle in ``where="rough"``: length [m], moment arm [m], pull direction [-]. Trilinear
-#: interpolation errs by ≈ 1/8 of it (≤ 0.06 mm, ≤ 0.0013); the peer comparison at the looser
-#: (1 mm, 1 mm, 0.02) missed by 0.18 at a pose where the cone is active and muscles saturate.
+#: interpolation errs by ≈ 1/8 of it (≤ 0.06 mm, ≤ 0.0013); the looser (1 mm, 1 mm, 0.02) missed the
+#: peer by 0.18 at a pose where the cone is active and muscles saturate (docs/validation.md).
 ROUGH_LIMITS: tuple[float, float, float] = (5e-4, 5e-4, 0.01)
 WHERE = ("everywhere", "rough")
 
@@ -88,7 +88,7 @@ class OsimGeometry:
     """
 
     def __init__(self, table: GeometryTable, osim_path: str | os.PathLike, where: str = "everywhere") -> None:
-        if where not in WHERE:
+        if where not in WHERE:  # before the model loads (seconds)
             raise ValueError(f"where must be one of {WHERE}, got {where!r}")
         self.table = table
         self.where = where
