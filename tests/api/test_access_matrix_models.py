@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from hypothesis import given
+from hypothesis import example, given
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
@@ -93,6 +93,8 @@ def test_share_takes_exactly_one_of_user_id_or_email() -> None:
 
 
 @given(st.lists(st.floats(min_value=0.0, max_value=300.0), max_size=30), st.floats(min_value=0.0, max_value=400.0))
+# Asked at the instant of the fifth failure: t + 60 − t rounds to just above 60 for this t.
+@example([245.23115873574645] * 5, 245.23115873574645)
 def test_rate_limiter_blocks_exactly_when_the_window_holds_the_limit(failures: list[float], now: float) -> None:
     failures = sorted(failures)
     limiter = LoginRateLimiter(limit=5, window_s=60.0)

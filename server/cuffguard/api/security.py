@@ -157,7 +157,9 @@ class LoginRateLimiter:
             for key in keys:
                 times = self._prune(key, now)
                 if len(times) >= self.limit:
-                    wait = max(wait, times[-self.limit] + self.window_s - now)
+                    # (t − now) + window, not t + window − now: at t == now the latter can round to
+                    # just above the window and report window + 1 s (hypothesis found t = now).
+                    wait = max(wait, (times[-self.limit] - now) + self.window_s)
         return max(1, math.ceil(wait)) if wait > 0 else None
 
     def failed(self, keys: list[str], now: float | None = None) -> None:
