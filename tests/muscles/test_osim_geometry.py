@@ -81,6 +81,16 @@ def test_exact_geometry_equals_the_table_at_its_grid_nodes(table, exact) -> None
         np.testing.assert_allclose(g.moment_arms_m, table.moment_arms[i, j, k], atol=2e-5)
         np.testing.assert_allclose(g.directions, table.directions[i, j, k], atol=2e-3)
     assert exact.fallbacks == 0
+    # The batch form (static_forces uses it) is the same evaluation pose by pose.
+    poses = np.array([[0.1, 0.8, -0.2], [-0.4, 1.9, 0.6]])
+    lengths, arms, dirs = exact.evaluate_many(poses)
+    for p, l_p, a_p, d_p in zip(poses, lengths, arms, dirs, strict=True):
+        g = exact.evaluate(p)
+        np.testing.assert_array_equal(l_p, g.lengths_m)
+        np.testing.assert_array_equal(a_p, g.moment_arms_m)
+        np.testing.assert_array_equal(d_p, g.directions)
+    with pytest.raises(ValueError, match="poses"):
+        exact.evaluate_many([[0.0, np.nan, 0.0]])
 
 
 @needs_opensim

@@ -178,6 +178,16 @@ class OsimGeometry:
         lengths, arms, dirs = self._exact(qc)
         return GeometrySample(lengths_m=lengths, moment_arms_m=arms, directions=dirs, clamped=clamped)
 
+    def evaluate_many(self, poses: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Lengths (N, n), moment arms (N, n, 3), directions (N, n, 3) at poses (N, 3) [rad], one
+        :meth:`evaluate` each (OpenSim has no batch evaluation)."""
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        if poses.ndim != 2 or poses.shape[1] != 3 or not np.all(np.isfinite(poses)):
+            raise ValueError("poses must be an (N, 3) array of finite angles in rad")
+        samples = [self.evaluate(q) for q in poses]
+        return (np.array([g.lengths_m for g in samples]), np.array([g.moment_arms_m for g in samples]),
+                np.array([g.directions for g in samples]))
+
     def packed(self, qc: list[float]) -> NDArray[np.float64]:
         """(n, 7) rows [length, moment arms (3), direction (3)] at a clamped pose (plain floats)."""
         lengths, arms, dirs = self._exact(np.asarray(qc, dtype=float))

@@ -72,8 +72,7 @@ def _solver(geometry: str, options: dict) -> tuple[RMRSolver, OsimGeometry | Non
     if model is None:
         raise RuntimeError("geometry 'opensim' needs the reference model (../shared/reference)")
     geo = OsimGeometry(table, model, "everywhere" if geometry == "opensim" else "rough")
-    # OsimGeometry has MuscleGeometry's interface (duck-typed), not its class.
-    return RMRSolver(geo, ShoulderArm(table), opts), geo  # type: ignore[arg-type]
+    return RMRSolver(geo, ShoulderArm(table), opts), geo
 
 
 #: In the hybrid mode a pose is solved again with OpenSim's geometry for every muscle when the first

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_right
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,30 @@ class GeometrySample:
     moment_arms_m: NDArray[np.float64]  # (n, 3)
     directions: NDArray[np.float64]  # (n, 3)
     clamped: bool
+
+
+class GeometrySource(Protocol):
+    """What the RMR solver asks of a muscle geometry: :class:`MuscleGeometry` (the table, in
+    sessions) or OpenSim's at the exact pose (``cuffguard.modeltools.osim_geometry.OsimGeometry``,
+    the peer comparison). Units as :class:`GeometrySample`; poses [rad]."""
+
+    table: GeometryTable
+    names: tuple[str, ...]
+    f_max_n: NDArray[np.float64]
+
+    @property
+    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+    def clamp(self, q: ArrayLike) -> tuple[NDArray[np.float64], bool]: ...
+
+    def clamp_fast(self, q: Any) -> tuple[list[float], bool]: ...
+
+    def packed(self, qc: list[float]) -> NDArray[np.float64]: ...
+
+    def evaluate(self, q: ArrayLike) -> GeometrySample: ...
+
+    def evaluate_many(self, poses: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                       NDArray[np.float64]]: ...
 
 
 class MuscleGeometry:

@@ -69,7 +69,7 @@ from numpy.typing import ArrayLike, NDArray
 from cuffguard.biomech.shoulder_dynamics import ShoulderArm
 from cuffguard.muscles.cone import stability_cone
 from cuffguard.muscles.force_length import RigidTendonForces, TabulatedCurves, active_gain, passive_force
-from cuffguard.muscles.geometry import MuscleGeometry
+from cuffguard.muscles.geometry import GeometrySource
 from cuffguard.muscles.rmr_circular import solve_circular
 from cuffguard.muscles.rmr_cuts import solve_circular_cuts
 from cuffguard.muscles.rmr_dense import STATUS, DenseRMRQP
@@ -92,7 +92,7 @@ class RMRSolver:
     below, with the osqp settings of :class:`RMROptions`). :func:`static_forces` always uses osqp.
     """
 
-    def __init__(self, geometry: MuscleGeometry, arm: ShoulderArm, options: RMROptions = DEFAULT_OPTIONS,
+    def __init__(self, geometry: GeometrySource, arm: ShoulderArm, options: RMROptions = DEFAULT_OPTIONS,
                  qp: str = "daqp") -> None:
         if qp not in ("daqp", "osqp"):
             raise ValueError(f"qp must be 'daqp' or 'osqp', got {qp!r}")
