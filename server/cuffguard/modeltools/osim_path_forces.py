@@ -50,6 +50,23 @@ def _axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
+def _moving_points(path, osim) -> dict[str, int]:
+    """A path's MovingPathPoints: name -> column of the glenohumeral coordinate their location follows."""
+    pps = path.getPathPointSet()
+    moving = {}
+    for k in range(pps.getSize()):
+        mp = osim.MovingPathPoint.safeDownCast(pps.get(k))
+        if mp is None:
+            continue
+        coords = {mp.getXCoordinate().getName(), mp.getYCoordinate().getName(), mp.getZCoordinate().getName()}
+        if len(coords) != 1 or not coords <= set(COORDINATES):
+            raise ValueError(f"{mp.getName()}: moving path points must follow one glenohumeral coordinate")
+        if mp.getParentFrame().getName() in ARM_SEGMENTS:
+            raise ValueError(f"{mp.getName()}: moving path points on the arm are not supported")
+        moving[mp.getName()] = COORDINATES.index(coords.pop())
+    return moving
+
+
 class PathForces:
     """Lengths, moment arms and arm pull directions of every muscle of an :class:`OsimShoulder`."""
 
@@ -65,23 +82,7 @@ class PathForces:
         self._centre = _vec(parent.p())
         self._parent_rot = _rot(parent.R())
         self._axes = osim_custom_axes(shoulder.joint, osim)
-        # MovingPathPoints per muscle: name -> column of the coordinate their location follows.
-        self._moving: list[dict[str, int]] = []
-        for path in shoulder.paths:
-            pps = path.getPathPointSet()
-            moving = {}
-            for k in range(pps.getSize()):
-                mp = osim.MovingPathPoint.safeDownCast(pps.get(k))
-                if mp is None:
-                    continue
-                coords = {mp.getXCoordinate().getName(), mp.getYCoordinate().getName(),
-                          mp.getZCoordinate().getName()}
-                if len(coords) != 1 or not coords <= set(COORDINATES):
-                    raise ValueError(f"{mp.getName()}: moving path points must follow one glenohumeral coordinate")
-                if mp.getParentFrame().getName() in ARM_SEGMENTS:
-                    raise ValueError(f"{mp.getName()}: moving path points on the arm are not supported")
-                moving[mp.getName()] = COORDINATES.index(coords.pop())
-            self._moving.append(moving)
+        self._moving = [_moving_points(path, osim) for path in shoulder.paths]
         self._moving_cast = osim.MovingPathPoint.safeDownCast
         bodies = shoulder.model.getBodySet()
         self._humerus = bodies.get("humerus")
