@@ -240,6 +240,7 @@ def test_robot_session_with_the_virtual_patient(clinic, kuka) -> None:
     assert next(d for d in clinic.api("GET", "/devices").json() if d["id"] == kuka)["setup"] == "reported"
     start = next(e for e in clinic.api("GET", f"/sessions/{sid}/events").json() if e["kind"] == "start")
     assert start["detail"]["robot_setup"] == "reported by the robot"
+    assert start["detail"]["robot_setup_source"] == "robot"
 
 
 def _robot_modes(zenoh: str, device: str, seconds: float) -> list[tuple[int, str]]:
@@ -319,6 +320,7 @@ def test_a_robot_that_reports_no_set_up_runs_on_the_lab_defaults_and_says_so(cli
                           what="the start event")
         start = next(e for e in events if e["kind"] == "start")
         assert start["detail"]["robot_setup"] == "lab defaults (the robot reported none)"
+        assert start["detail"]["robot_setup_source"] == "lab_defaults"
         clinic.api("POST", f"/sessions/{sid}/stop")
     finally:
         stop_process(proc)

@@ -103,6 +103,7 @@ def test_a_sessions_start_names_whose_set_up_it_uses() -> None:
     from cuffguard.session.device_setup import SETUP_SOURCES, setup_source
 
     reported = {"shoulder_pos": [0.6, -0.5, 0.4]}
-    assert setup_source({"humerus_m": 0.3}, reported) == SETUP_SOURCES["session"]  # the session's own wins
-    assert setup_source({}, reported) == SETUP_SOURCES["robot"]
-    assert setup_source(None, {}) == SETUP_SOURCES["lab_defaults"] == "lab defaults (the robot reported none)"
+    assert setup_source({"humerus_m": 0.3}, reported) == "session"  # the session's own wins
+    assert setup_source({}, reported) == "robot"
+    assert setup_source(None, {}) == "lab_defaults"
+    assert SETUP_SOURCES["lab_defaults"] == "lab defaults (the robot reported none)"

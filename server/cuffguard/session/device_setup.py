@@ -66,18 +66,19 @@ def robot_setup(overrides: Mapping[str, object] | None = None, humerus_m: float 
         raise ValueError(f"bad robot set-up: {exc}") from None
 
 
-#: Where a robot session's set-up came from, as its start event tells the clinician.
+#: Where a robot session's set-up came from: the key its start event carries (``robot_setup_source``)
+#: and the text it shows the clinician (``robot_setup``).
 SETUP_SOURCES = {"session": "set by the session", "robot": "reported by the robot",
                  "lab_defaults": "lab defaults (the robot reported none)"}
 
 
 def setup_source(session_overrides: dict | None, reported: dict) -> str:
-    """The :data:`SETUP_SOURCES` text for a session's set-up: its own overrides win over the robot's
+    """The :data:`SETUP_SOURCES` key for a session's set-up: its own overrides win over the robot's
     report, which wins over the lab defaults (as :class:`~cuffguard.session.manager.SessionManager` merges
     them; partial overrides still name the session)."""
     if session_overrides:
-        return SETUP_SOURCES["session"]
-    return SETUP_SOURCES["robot"] if reported else SETUP_SOURCES["lab_defaults"]
+        return "session"
+    return "robot" if reported else "lab_defaults"
 
 
 def reported_setup(state: DeviceState | None) -> dict:

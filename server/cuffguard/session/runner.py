@@ -32,6 +32,7 @@ from cuffguard.game.pipeline import Pipeline
 from cuffguard.session.camera_stage import CameraStage
 from cuffguard.session.device_hub import DeviceHub, Subscription
 from cuffguard.session.device_intake import MAX_DT_S, DeviceIntake
+from cuffguard.session.device_setup import SETUP_SOURCES
 from cuffguard.session.device_watch import LOST_GRACE_S, DeviceWatch
 from cuffguard.session.frames import FrameContext, board_message, sample_columns, sample_values, session_frame
 from cuffguard.store.samples import SampleRepository
@@ -96,8 +97,10 @@ class SessionRunner:
         if self.hub is not None and self.device_id is not None:
             self._sub = self.hub.subscribe(self.device_id, notify=None)
         detail: dict = {}
-        if self._geometry.get("robot_setup_source"):  # robot sessions: whose set-up the angles use
-            detail["robot_setup"] = self._geometry["robot_setup_source"]
+        source = self._geometry.get("robot_setup_source")
+        if source:  # robot sessions: whose set-up the angles use, as a key for the UI and as text
+            detail["robot_setup_source"] = source
+            detail["robot_setup"] = SETUP_SOURCES[source]
         if self.camera is not None and self.camera.calibration is not None:
             detail["camera"] = self.camera.calibration.to_json()
         self._event("start", detail)

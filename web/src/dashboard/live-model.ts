@@ -19,8 +19,9 @@ export class LiveModel {
   readonly status = signal<SocketStatus>("connecting");
   readonly events = signal<SessionEvent[]>([]);
   readonly error = signal<string | null>(null);
-  /** Whose set-up a robot session's angles use, from its start event (kept: events scroll away). */
-  readonly robotSetup = signal<string | null>(null);
+  /** Whose set-up a robot session's angles use, from its start event (kept: events scroll away):
+   * the server's key ("session" | "robot" | "lab_defaults") and its text for the clinician. */
+  readonly robotSetup = signal<{ source: string; text: string } | null>(null);
   private readonly t: number[] = [];
   private readonly series: number[][];
   private socket: LiveSocket<LiveMessage> | null = null;
@@ -70,8 +71,10 @@ export class LiveModel {
   }
 
   private note(e: SessionEvent | EventMsg): void {
-    const setup = e.kind === "start" ? (e.detail as Record<string, unknown> | null)?.["robot_setup"] : undefined;
-    if (typeof setup === "string") this.robotSetup.value = setup;
+    if (e.kind !== "start") return;
+    const detail = (e.detail ?? {}) as Record<string, unknown>;
+    const source = detail["robot_setup_source"], text = detail["robot_setup"];
+    if (typeof source === "string" && typeof text === "string") this.robotSetup.value = { source, text };
   }
 
   private append(f: SessionFrame): void {

@@ -118,8 +118,8 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
         <div class="device-alert" role="alert">Device {session.device_id} is not sending: the session pauses
           while it is away; press Resume once it is back online.</div>
       )}
-      {model.robotSetup.value?.startsWith("lab defaults") && (
-        <div class="device-alert" role="alert" id="setup-alert">Robot set-up: {model.robotSetup.value}. The shoulder
+      {model.robotSetup.value?.source === "lab_defaults" && (
+        <div class="device-alert" role="alert" id="setup-alert">Robot set-up: {model.robotSetup.value.text}. The shoulder
           angles use the lab's default placement and brace mount; if the robot is set up otherwise, stop the
           session and give the set-up in the session or the robot's configuration.</div>
       )}
