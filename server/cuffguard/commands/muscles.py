@@ -36,6 +36,8 @@ def _floats(text: str, count: int, what: str) -> list[float]:
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    from cuffguard.modeltools.peer_compare import GEOMETRIES, PEER_STARTS
+
     parser = sub.add_parser("muscles", help="muscle geometry tables, moment arms and RMR muscle forces",
                             description="Shoulder muscle geometry and the RMR muscle-force solver.")
     cmds = parser.add_subparsers(dest="muscles_command", metavar="ACTION", required=True)
@@ -65,12 +67,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--cone", choices=("mid", "inscribed", "circular"), default=None,
                    help="stability cone of our solver (default: the mode's)")
     c.add_argument("--cone-faces", type=int, default=None, help="faces of the polyhedral cone (default: solver's)")
-    c.add_argument("--geometry", choices=("table", "opensim", "hybrid"), default=None,
+    c.add_argument("--geometry", choices=GEOMETRIES, default=None,
                    help="our muscle geometry (default: the mode's): 'table', the interpolated 5° table, as in "
                    "sessions; 'opensim', OpenSim's path at the exact pose for every muscle, as the peer sees it "
                    "(≈ 3 ms per pose); 'hybrid', OpenSim only for the muscles whose table cell is rough "
                    "(wrapping seams, strong curvature; ≈ 20 %%), the table for the rest")
-    c.add_argument("--peer-start", choices=("best", "fresh", "warm"), default="best",
+    c.add_argument("--peer-start", choices=PEER_STARTS, default="best",
                    help="how the peer starts each pose: 'fresh' from its own first guess, 'warm' from the previous "
                    "pose's answer (a time series), 'best' (default) both, keeping per pose its lower-objective "
                    "answer (its SLSQP sometimes stops early from either start)")

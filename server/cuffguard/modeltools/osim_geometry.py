@@ -151,9 +151,11 @@ class OsimGeometry:
             if geo is not None:
                 self._last_rows[missing] = np.hstack([geo[0][:, None], geo[1], geo[2]])
                 self._last_known[missing] = True
-        lengths, arms, dirs = self._table(qc)
         done = which[self._last_known[which]]
         rows = self._last_rows[done]
+        if len(done) == len(self._all):  # OpenSim answered for every muscle: no table needed
+            return rows[:, 0].copy(), rows[:, 1:4].copy(), rows[:, 4:7].copy()
+        lengths, arms, dirs = self._table(qc)
         lengths[done], arms[done], dirs[done] = rows[:, 0], rows[:, 1:4], rows[:, 4:7]
         return lengths, arms, dirs
 
