@@ -155,3 +155,72 @@ def test_safe_reach_offers_only_regions_the_player_can_reach_without_crossing_ho
     # From a hot pose nothing is restricted: the player has to leave anyway.
     out = predictive_balance(rates, levels, TARGETS, valid, safe, anchor=(0, 0, 1))
     assert out.allowed[0, 0].tolist() == [True, False, False, False, True]
+
+
+def test_fastest_loading_group_is_the_one_with_the_higher_mean_loading_rate() -> None:
+    from cuffguard.control.predictive import fastest_loading
+
+    valid = np.ones((1, 1, 4), dtype=bool)
+    rates = {"infraspinatus": _one_layer([0.01, 0.01, 0.01, 0.0]), "supraspinatus": _one_layer([0.03, 0.0, -0.01, 0.0])}
+    assert fastest_loading(rates, valid) == "supraspinatus"  # 0.03 where it loads, against 0.01
+    valid[0, 0, 0] = False  # without its one loading pose it never loads
+    assert fastest_loading(rates, valid) == "infraspinatus"
+
+
+def test_finish_last_makes_the_other_group_finish_first_near_the_end() -> None:
+    # Pose 0 loads only the infraspinatus, pose 1 only the supraspinatus. Both are nearly done and the
+    # supraspinatus (smaller target) needs more: by need it is caught up first; with finish_last it
+    # rests while the infraspinatus, whose target is larger, finishes first.
+    g_i, g_s = _one_layer([0.002, 0.0]), _one_layer([0.0, 0.002])
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    targets = {"infraspinatus": 0.45, "supraspinatus": 0.20}
+    levels = {"infraspinatus": 0.445, "supraspinatus": 0.19}
+    valid = np.ones(g_i.shape, dtype=bool)
+    plain = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, finish_last=None)
+    out = predictive_balance(rates, levels, targets, valid, plain, sample_time_s=0.0)
+    assert out.needs == "supraspinatus" and out.allowed[0, 0].tolist() == [False, True]
+    out = predictive_balance(rates, levels, targets, valid, plain, sample_time_s=0.0, last="supraspinatus")
+    assert out.needs == "infraspinatus" and out.allowed[0, 0].tolist() == [True, False]
+    # Far from the end, or when its target is not the smaller one, the rule does not apply.
+    early = {"infraspinatus": 0.40, "supraspinatus": 0.10}  # needs 0.05 and 0.10
+    assert predictive_balance(rates, early, targets, valid, plain, sample_time_s=0.0, last="supraspinatus").needs \
+        == "supraspinatus"
+    even = {"infraspinatus": 0.20, "supraspinatus": 0.20}
+    out = predictive_balance(rates, {"infraspinatus": 0.195, "supraspinatus": 0.19}, even, valid, plain,
+                             sample_time_s=0.0, last="supraspinatus")
+    assert out.needs == "supraspinatus"
+
+
+def test_priced_trips_offer_the_region_behind_a_clear_way() -> None:
+    from cuffguard.control.trips import TripModel
+
+    # One layer, 3 × 21 poses. The infraspinatus is done and must rest; the supraspinatus loads in two
+    # regions: columns 0–3, behind a wall (5–7) that loads the infraspinatus, and 17–20 with a clear way.
+    g_s = np.zeros((1, 3, 21))
+    g_s[0, :, 0:4] = g_s[0, :, 17:21] = 0.01
+    g_i = np.full((1, 3, 21), -0.001)
+    g_i[0, :, 5:8] = 0.05
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    levels = {"infraspinatus": 0.2, "supraspinatus": 0.1}
+    valid = np.ones(g_s.shape, dtype=bool)
+    cfg = PredictiveConfig(min_cells=12, ratio_min_cells=12, robustness=0.0, safe_reach=False, waypoints=False)
+    step5 = np.radians(5.0)
+    trips = TripModel((step5, step5, step5))
+    anchor = (0, 1, 9)
+    priced = predictive_balance(rates, levels, TARGETS, valid, cfg, anchor=anchor, trips=trips)
+    assert priced.mode == "rest_other" and priced.allowed[0, :, 17:].all() and not priced.allowed[0, :, :4].any()
+    plain = predictive_balance(rates, levels, TARGETS, valid, cfg, anchor=anchor)  # no trip model: nearest
+    assert plain.allowed[0, :, :4].all() and not plain.allowed[0, :, 17:].any()
+
+
+def test_finish_last_is_resolved_or_rejected_by_the_balancer() -> None:
+    groups = {"infraspinatus": ("I",), "supraspinatus": ("S",)}
+    axes = GridAxes(np.linspace(-1, 1, 3), np.linspace(0, 1, 3), np.linspace(-1, 1, 3))
+    # The supraspinatus loads harder where it loads (300 N of 550 against 300 N of 1000): it finishes last.
+    grid = build_static_grid(axes, lambda p: np.column_stack([300 + 0 * p[:, 0], 300 + 0 * p[:, 0]]), ("I", "S"),
+                             groups)
+    params = PeternelParams.from_max_force([1000.0, 550.0])
+    assert PredictiveBalancer(grid, params, TARGETS)._last == "supraspinatus"
+    assert PredictiveBalancer(grid, params, TARGETS, PredictiveConfig(finish_last=None))._last is None
+    with pytest.raises(ValueError, match="finish_last"):
+        PredictiveBalancer(grid, params, TARGETS, PredictiveConfig(finish_last="deltoid"))

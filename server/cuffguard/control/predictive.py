@@ -49,70 +49,21 @@ so the player prefers accurate poses without stalling the game.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.control.balancer import (
-    BalancerConfig,
     BalancerOutput,
     check_targets,
-    finish,
     needed_fatigue,
-    normalise,
 )
+from cuffguard.control.board_search import Frame, fallback, search, slow
 from cuffguard.control.fatigue_grid import RateModel, StaticForceGrid, group_levels
+from cuffguard.control.predictive_config import AUTO, PredictiveConfig
 from cuffguard.control.regions import reachable_from
+from cuffguard.control.trips import TripModel
 from cuffguard.fatigue.peternel import PeternelParams, step
-
-
-@dataclass(frozen=True)
-class PredictiveConfig:
-    """``tolerance`` relative ratio band, ``guard_s`` [s], ``margin`` tolerated overshoot [-],
-    ``gain_smoothing`` weight of a new gain sample, ``gain_limits`` clip of the correction,
-    ``robustness`` relative force error the guard and the rest test must survive (forces × (1 + it)),
-    ``min_cells`` smallest region worth offering (else widen), ``exit_guard`` the ratio band's speed
-    limit near the targets (module docstring, item 1), ``ratio_min_cells`` the same for the
-    ratio band (raising it to 40 trades rare small ratio regions for fewer long trips; campaigns
-    were mixed, so it stays equal), ``switch_hysteresis`` [-] and ``switch_hysteresis_rel`` [-] see
-    :func:`predictive_balance`; ``nearest_region`` and ``safe_reach`` are item 5 of the module docstring."""
-
-    tolerance: float = 0.15
-    guard_s: float = 3.0
-    margin: float = 0.002
-    widen_factor: float = 1.5
-    max_widen: int = 10
-    gain_smoothing: float = 0.2
-    gain_limits: tuple[float, float] = (0.5, 2.0)
-    robustness: float = 0.25
-    min_cells: int = 12
-    ratio_min_cells: int = 12
-    switch_hysteresis: float = 0.02
-    switch_hysteresis_rel: float = 0.5
-    correct_rates: bool = False
-    largest_region: bool = True
-    exit_guard: bool = True
-    nearest_region: bool = True
-    safe_reach: bool = True
-
-    def __post_init__(self) -> None:
-        if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
-                and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
-                and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1]):
-            raise ValueError(f"invalid PredictiveConfig {self}")
-
-
-def _playable(out: BalancerOutput, config: PredictiveConfig, cells: int | None = None) -> bool:
-    """A board the player can actually stay in: some layer keeps ≥ ``min_cells`` connected cells
-    (a one-cell region is a needle the player only crosses, and in black the game goes wrong)."""
-    return int(out.allowed.sum(axis=(1, 2)).max()) >= (config.min_cells if cells is None else cells)
-
-
-def _slow(rate: NDArray[np.float64], need: float, margin: float, seconds: float) -> NDArray[np.bool_]:
-    """Poses where a group gains at most its remaining need (≥ 0) plus ``margin`` within ``seconds`` [s]
-    at ``rate`` [1/s]: the guard's test, shared by the exit guard, the catch-up guard and safe trips."""
-    return rate * seconds <= max(need, 0.0) + margin
 
 
 def predicted_overshoot(g_n: NDArray[np.float64], g_m: NDArray[np.float64], z_n: float, z_m: float,
@@ -139,6 +90,8 @@ def predictive_balance(
     sample_time_s: float = 1.0 / 3.0,
     anchor: tuple[int, int, int] | None = None,
     previous_needs: str | None = None,
+    trips: TripModel | None = None,
+    last: str | None = None,
 ) -> BalancerOutput:
     """Predictive balance on rate grids [1/s] (see the module docstring).
 
@@ -146,74 +99,59 @@ def predictive_balance(
     ``anchor`` is the player's grid index (their own region is kept in their layer when playable);
     ``previous_needs`` keeps the catching-up group until the other needs ``switch_hysteresis`` more
     (at most ``switch_hysteresis_rel`` times the larger need), so near-equal needs do not flip the
-    board between two far-apart rest regions every sample.
+    board between two far-apart rest regions every sample; ``trips`` (with ``config.priced_trips``
+    and ``anchor``) prices the trip to every candidate pose (item 6); ``last`` is the group that
+    should finish last (item 7; :class:`PredictiveBalancer` resolves ``config.finish_last``).
     """
     z = needed_fatigue(levels, targets)
     pess = rates if guard_rates is None else guard_rates
-    a, b = tuple(rates)
-    if z[a] <= 0 and z[b] <= 0:
+    if all(v <= 0 for v in z.values()):
         empty = np.zeros(valid.shape, dtype=bool)
         return BalancerOutput(empty, np.zeros(valid.shape), "over", None, float("nan"), 0.0, 0, dict(levels), True)
-    n, m = (a, b) if z[a] >= z[b] else (b, a)
-    hysteresis = min(config.switch_hysteresis, config.switch_hysteresis_rel * z[n])
-    if previous_needs == m and z[m] > 0 and z[m] >= z[n] - hysteresis:
-        n, m = m, n
-    g_n, g_m = rates[n], rates[m]
-    p_n, p_m = pess[n], pess[m]
-    base = BalancerConfig(largest_region=config.largest_region)
-    r = z[n] / z[m] if z[m] > 0 else float("inf")
-    tol, margin = config.tolerance, config.margin
-    overshoot = predicted_overshoot(g_n, g_m, z[n], z[m], sample_time_s) if z[m] > 0 else None
+    n, m = _order(z, targets, config, previous_needs, last)
+    margin = config.margin
     # Poses where neither group would gain more than its need (+ margin) while the player stays guard_s
     # there: the exit guard at the unwidened margin, and the cells safe trips may cross.
-    slow_both = _slow(p_n, z[n], margin, config.guard_s) & _slow(p_m, z[m], margin, config.guard_s)
+    slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
+    frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
+                  predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
+                  slow_both, levels, z[n] / z[m] if z[m] > 0 else float("inf"), sample_time_s, anchor, trips, config)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)
         if (valid & ~safe).any():  # early in a game every pose is safe: nothing to restrict, skip the labelling
             reach = reachable_from(safe, anchor)
-    for widened in range(config.max_widen + 1):
-        if overshoot is not None:
-            # Early on a relative bound (feedback has time to correct), at the end an absolute one.
-            bound = max(margin, tol * z[m])
-            band = valid & (overshoot <= bound)
-            if config.exit_guard:
-                # Whichever group arrives first, the player still has to leave the pose (reaction and
-                # exit, guard_s): neither may then gain more than what it needs plus the margin.
-                band &= slow_both if widened == 0 else (_slow(p_n, z[n], margin, config.guard_s)
-                                                        & _slow(p_m, z[m], margin, config.guard_s))
-            if reach is not None and (band & reach).any():
-                band &= reach
-            if band.any():
-                values = 0.5 * (1.0 - overshoot / bound) + 0.5 * normalise(g_n, band)
-                out = finish(band, values, base, anchor, config.min_cells, config.nearest_region, mode="ratio",
-                             needs=n, ratio=r, threshold=bound, widened=widened, levels=dict(levels), game_over=False)
-                if _playable(out, config, config.ratio_min_cells):
-                    return out
-        # m is done, or no pose brings both in together: m rests (robustly) while n progresses; n must
-        # not cross too fast either unless m is done (then n's crossing ends the game at once).
-        n_guard = _slow(p_n, z[n], margin, sample_time_s if z[m] <= 0 else config.guard_s)
-        # The resting group's margin widens only in the second half of the widening: letting it
-        # fatigue "a little" while the player crosses black areas is what overshoots at the end.
-        rest_margin = config.margin * config.widen_factor ** max(0, widened - config.max_widen // 2)
-        rest = valid & (g_n > 0) & (p_m * config.guard_s <= rest_margin) & n_guard
-        if reach is not None and (rest & reach).any():
-            rest &= reach
-        if rest.any():
-            mode = "rest_other" if z[m] <= 0 else "catch_up"
-            out = finish(rest, g_n - g_m, base, anchor, config.min_cells, config.nearest_region, mode=mode, needs=n,
-                         ratio=r, threshold=margin, widened=widened, levels=dict(levels), game_over=False)
-            if _playable(out, config):
-                return out
-        tol *= config.widen_factor
-        margin *= config.widen_factor
-    # Nothing fits even widened: the poses that fatigue n the least-harmfully for m (best 2 %).
-    score = np.where(valid & (g_n > 0), np.maximum(p_m, 0.0) / np.maximum(g_n, 1e-12), np.inf)
-    finite = np.isfinite(score)
-    cut = np.quantile(score[finite], 0.02) if finite.any() else -np.inf
-    allowed = finite & (score <= cut)
-    return finish(allowed, g_n - g_m, base, mode="ratio_fallback", needs=n, ratio=r, threshold=tol,
-                  widened=config.max_widen, levels=dict(levels), game_over=False)
+    # Trips through safe poses first; if nothing there fits even widened, anywhere (then priced).
+    for restrict in ((reach, None) if reach is not None else (None,)):
+        found = search(frame, restrict)
+        if found is not None:
+            return found
+    return fallback(frame)
+
+
+def _order(z: Mapping[str, float], targets: Mapping[str, float], config: PredictiveConfig,
+           previous_needs: str | None, last: str | None) -> tuple[str, str]:
+    """(n, m): n the group to catch up — the one that needs more, kept by the switch hysteresis, or
+    the one that should finish first when both are nearly done (item 7) — and m the other."""
+    a, b = tuple(z)
+    n, m = (a, b) if z[a] >= z[b] else (b, a)
+    hysteresis = min(config.switch_hysteresis, config.switch_hysteresis_rel * z[n])
+    if previous_needs == m and z[m] > 0 and z[m] >= z[n] - hysteresis:
+        n, m = m, n
+    if last is not None and last in z and z[a] > 0 and z[b] > 0:
+        first = b if last == a else a
+        if (targets[last] < targets[first] and z[first] <= config.finish_last_within
+                and z[last] <= 2 * config.finish_last_within):
+            n, m = first, last
+    return n, m
+
+
+def fastest_loading(rates: Mapping[str, NDArray[np.float64]], valid: NDArray[np.bool_]) -> str:
+    """The group with the highest mean rate [1/s] over the valid poses that load it (item 7)."""
+    def mean_loading(r: NDArray[np.float64]) -> float:
+        loading = valid & (r > 0)
+        return float(r[loading].mean()) if loading.any() else 0.0
+    return max(rates, key=lambda g: mean_loading(rates[g]))
 
 
 class PessimisticRates:
@@ -260,6 +198,8 @@ class PredictiveBalancer:
         self._last_v: NDArray[np.float64] | None = None
         self._needs: str | None = None
         self._models: tuple[RateModel, RateModel | PessimisticRates] | None = None
+        self._trips = TripModel.for_axes(grid.axes, config.trip_speed_rad_s, config.trip_rotation_rad_s)
+        self._last = self._finish_last()
 
     def _rate_models(self) -> tuple[RateModel, RateModel | PessimisticRates]:
         """Nominal and pessimistic rate models for the current gains, rebuilt only when a gain has moved
@@ -273,6 +213,17 @@ class PredictiveBalancer:
                     if self.config.robustness > 0 else nominal)
             self._models = (nominal, pess)
         return self._models
+
+    def _finish_last(self) -> str | None:
+        """``config.finish_last`` resolved to a group (item 7): "auto" picks :func:`fastest_loading` at
+        zero fatigue."""
+        last = self.config.finish_last
+        if last == AUTO:
+            return fastest_loading(self._rate_models()[0].rates(np.zeros(len(self.grid.names))), self.grid.valid)
+        if last is not None and last not in self.grid.group_names:
+            raise ValueError(f"finish_last must be None, {AUTO!r} or one of {list(self.grid.group_names)}, "
+                             f"got {last!r}")
+        return last
 
     def reset(self) -> None:
         self.__init__(self.grid, self.params, self.targets, self.config)  # type: ignore[misc]
@@ -330,6 +281,6 @@ class PredictiveBalancer:
         guard = pess.rates(v_bundles) if pess is not nominal else rates
         anchor = None if pose is None else self.grid.axes.nearest_index(np.asarray(pose, dtype=float))
         out = predictive_balance(rates, levels, self.targets, self.grid.valid, self.config, guard,
-                                 self.params.sample_time_s, anchor, self._needs)
+                                 self.params.sample_time_s, anchor, self._needs, self._trips, self._last)
         self._needs = out.needs
         return out

@@ -102,6 +102,12 @@ def _nearest_labels(labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDA
     return np.where(found, labels.reshape(n_layers, -1)[np.arange(n_layers), at], 0)
 
 
+def label_layers(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    """Connected regions of every layer (in-plane 8-connectivity, none across layers): labels, count."""
+    labels, n = ndimage.label(mask, structure=_STRUCTURE)
+    return labels, int(n)
+
+
 def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDArray[np.bool_] | None:
     """Cells connected to ``start`` through ``safe`` cells (26-connectivity: the player changes layer
     and moves in the plane at once); None when ``start`` itself is not safe (nothing to restrict)."""

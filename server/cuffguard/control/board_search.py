@@ -1,0 +1,158 @@
+"""One predictive-balancer update's board search (pure): the ratio band, the rest board, widening,
+safe and priced trips. The rules are numbered in :mod:`cuffguard.control.predictive`'s module
+docstring; :func:`cuffguard.control.predictive.predictive_balance` orders the groups and calls this.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cuffguard.control.balancer import BalancerConfig, BalancerOutput, finish, normalise
+from cuffguard.control.predictive_config import PredictiveConfig
+from cuffguard.control.trips import TripModel, affordable, waypoints
+
+Array = NDArray[np.float64]
+Mask = NDArray[np.bool_]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """One update's inputs: ``n`` the group being caught up (it needs more, or finishes first by rule 7),
+    ``m`` the other; needs ``z`` [-]; nominal ``g_*`` and pessimistic ``p_*`` rates [1/s] on the grid;
+    ``overshoot`` the predicted overshoot per pose (None once m is done); ``slow_both`` the poses where
+    neither group gains more than its need + margin within ``guard_s``; ``anchor`` the player's grid index."""
+
+    n: str
+    m: str
+    z: Mapping[str, float]
+    g_n: Array
+    g_m: Array
+    p_n: Array
+    p_m: Array
+    valid: Mask
+    overshoot: Array | None
+    slow_both: Mask
+    levels: Mapping[str, float]
+    ratio: float
+    sample_time_s: float
+    anchor: tuple[int, int, int] | None
+    trips: TripModel | None
+    config: PredictiveConfig
+
+    @property
+    def base(self) -> BalancerConfig:
+        return BalancerConfig(largest_region=self.config.largest_region)
+
+
+def playable(out: BalancerOutput, config: PredictiveConfig, cells: int | None = None) -> bool:
+    """A board the player can actually stay in: some layer keeps ≥ ``min_cells`` connected cells
+    (a one-cell region is a needle the player only crosses, and in black the game goes wrong)."""
+    return int(out.allowed.sum(axis=(1, 2)).max()) >= (config.min_cells if cells is None else cells)
+
+
+def slow(rate: Array, need: float, margin: float, seconds: float) -> Mask:
+    """Poses where a group gains at most its remaining need (≥ 0) plus ``margin`` within ``seconds`` [s]
+    at ``rate`` [1/s]: the guard's test, shared by the exit guard, the catch-up guard and safe trips."""
+    return rate * seconds <= max(need, 0.0) + margin
+
+
+def search(f: Frame, reach: Mask | None) -> BalancerOutput | None:
+    """The first playable board over the widening steps (rules 1–3), trips restricted to ``reach``
+    where it meets the candidates (rule 5) and priced (rule 6); None when nothing fits."""
+    tol, margin = f.config.tolerance, f.config.margin
+    for widened in range(f.config.max_widen + 1):
+        out = _ratio_board(f, reach, widened, tol, margin) if f.overshoot is not None else None
+        if out is None:
+            out = _rest_board(f, reach, widened, margin)
+        if out is not None:
+            return out
+        tol *= f.config.widen_factor
+        margin *= f.config.widen_factor
+    return None
+
+
+def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin: float) -> BalancerOutput | None:
+    """Rule 1: poses that bring both groups in together (early a relative bound, at the end an absolute one)."""
+    assert f.overshoot is not None
+    cfg, z = f.config, f.z
+    bound = max(margin, tol * z[f.m])
+    band = f.valid & (f.overshoot <= bound)
+    if cfg.exit_guard:
+        # Whichever group arrives first, the player still has to leave the pose (reaction and exit,
+        # guard_s): neither may then gain more than what it needs plus the margin.
+        band &= f.slow_both if widened == 0 else (slow(f.p_n, z[f.n], margin, cfg.guard_s)
+                                                  & slow(f.p_m, z[f.m], margin, cfg.guard_s))
+    if not band.any():
+        return None
+    values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
+    for cells in _candidates(f, (z[f.n] + margin, z[f.m] + margin), band, reach):
+        out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, mode="ratio", needs=f.n,
+                     ratio=f.ratio, threshold=bound, widened=widened, levels=dict(f.levels), game_over=False)
+        if playable(out, cfg, cfg.ratio_min_cells):
+            return out
+    return None
+
+
+def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> BalancerOutput | None:
+    """Rule 2: m is done, or no pose brings both in together: m rests (robustly) while n progresses;
+    n must not cross too fast either unless m is done (then n's crossing ends the game at once)."""
+    cfg, z = f.config, f.z
+    n_guard = slow(f.p_n, z[f.n], margin, f.sample_time_s if z[f.m] <= 0 else cfg.guard_s)
+    # The resting group's margin widens only in the second half of the widening: letting it fatigue
+    # "a little" while the player crosses black areas is what overshoots at the end.
+    rest_margin = cfg.margin * cfg.widen_factor ** max(0, widened - cfg.max_widen // 2)
+    rest = f.valid & (f.g_n > 0) & (f.p_m * cfg.guard_s <= rest_margin) & n_guard
+    if not rest.any():
+        return None
+    mode = "rest_other" if z[f.m] <= 0 else "catch_up"
+    n_allow = z[f.n] + margin if z[f.m] > 0 else np.inf  # once m is done, n's crossing ends the game
+    for cells in _candidates(f, (n_allow, max(z[f.m], 0.0) + rest_margin), rest, reach):
+        out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, mode=mode,
+                     needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),
+                     game_over=False)
+        if playable(out, cfg):
+            return out
+    return None
+
+
+def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[Mask]:
+    """The masks to try, best first: ``mask`` (its part in ``reach`` if there is one), priced by rule 6
+    — a safe waypoint when every direct trip is dear and a waypoint is cheaper, then the affordable
+    trips, then all of it. ``allowances`` [-] are n's and m's."""
+    if reach is not None and (mask & reach).any():
+        mask = mask & reach
+    cfg = f.config
+    if f.trips is None or f.anchor is None or not cfg.priced_trips:
+        return [mask]
+    rates = [f.p_n, f.p_m]
+    cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells)
+    if cheap is mask:
+        return [mask]
+    out = [cheap, mask]
+    if cost > cfg.margin and cfg.waypoints:
+        via, via_cost = affordable(waypoints(mask, f.valid & f.slow_both), rates, list(allowances), f.anchor,
+                                   f.trips, cfg.margin, cfg.min_cells)
+        if via_cost + cfg.margin < cost:
+            out.insert(0, via)
+    return out
+
+
+def fallback(f: Frame) -> BalancerOutput:
+    """Nothing fits even widened: the poses that fatigue n the least harmfully for m (best 2 %), the
+    region nearest to the player as everywhere else (the largest one may lie across hot poses)."""
+    cfg = f.config
+    score = np.where(f.valid & (f.g_n > 0), np.maximum(f.p_m, 0.0) / np.maximum(f.g_n, 1e-12), np.inf)
+    finite = np.isfinite(score)
+    cut = np.quantile(score[finite], 0.02) if finite.any() else -np.inf
+    allowed = finite & (score <= cut)
+    tol = cfg.tolerance * cfg.widen_factor ** (cfg.max_widen + 1)
+    return finish(allowed, f.g_n - f.g_m, f.base, f.anchor, 1, cfg.nearest_region, mode="ratio_fallback",
+                  needs=f.n, ratio=f.ratio, threshold=tol, widened=cfg.max_widen, levels=dict(f.levels),
+                  game_over=False)
+
+
+__all__ = ["Frame", "fallback", "playable", "search", "slow"]

@@ -1,0 +1,59 @@
+"""Settings of the predictive balancer (:mod:`cuffguard.control.predictive`, whose module docstring
+numbers the rules these switch)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: ``PredictiveConfig.finish_last`` value that lets the balancer choose the group (see there).
+AUTO = "auto"
+
+
+@dataclass(frozen=True)
+class PredictiveConfig:
+    """``tolerance`` relative ratio band, ``guard_s`` [s], ``margin`` tolerated overshoot [-],
+    ``gain_smoothing`` weight of a new gain sample, ``gain_limits`` clip of the correction,
+    ``robustness`` relative force error the guard and the rest test must survive (forces × (1 + it)),
+    ``min_cells`` smallest region worth offering (else widen), ``exit_guard`` the ratio band's speed
+    limit near the targets (item 1), ``ratio_min_cells`` the same for the ratio band (raising it to
+    40 trades rare small ratio regions for fewer long trips; campaigns were mixed, so it stays equal),
+    ``switch_hysteresis`` [-] and ``switch_hysteresis_rel`` [-] see
+    :func:`cuffguard.control.predictive.predictive_balance`; ``nearest_region`` and ``safe_reach`` are
+    item 5; ``priced_trips`` and ``waypoints`` item 6 (``trip_speed_rad_s`` in the board plane and
+    ``trip_rotation_rad_s`` in axial rotation: how fast the player is assumed to travel, the laptop
+    dot's limits); ``finish_last`` item 7: None (off), a group name, or ``"auto"`` (the group that
+    loads fastest where it loads), with ``finish_last_within`` [-] the need below which it applies."""
+
+    tolerance: float = 0.15
+    guard_s: float = 3.0
+    margin: float = 0.002
+    widen_factor: float = 1.5
+    max_widen: int = 10
+    gain_smoothing: float = 0.2
+    gain_limits: tuple[float, float] = (0.5, 2.0)
+    robustness: float = 0.25
+    min_cells: int = 12
+    ratio_min_cells: int = 12
+    switch_hysteresis: float = 0.02
+    switch_hysteresis_rel: float = 0.5
+    correct_rates: bool = False
+    largest_region: bool = True
+    exit_guard: bool = True
+    nearest_region: bool = True
+    safe_reach: bool = True
+    priced_trips: bool = True
+    waypoints: bool = True
+    finish_last: str | None = AUTO
+    finish_last_within: float = 0.02
+    trip_speed_rad_s: float = 0.6
+    trip_rotation_rad_s: float = 0.8
+
+    def __post_init__(self) -> None:
+        if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
+                and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
+                and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1] and self.finish_last_within >= 0
+                and self.trip_speed_rad_s > 0 and self.trip_rotation_rad_s > 0):
+            raise ValueError(f"invalid PredictiveConfig {self}")
+
+
+__all__ = ["AUTO", "PredictiveConfig"]

@@ -1,0 +1,134 @@
+"""What a trip to an offered pose costs: the fatigue a group gains on the way there (pure).
+
+No source equation: this models the player, not the muscles. Traced simulated games (issue 12) showed
+that the end game's overshoot is picked up *between* regions: when the board moves, the player crosses
+unchecked poses, and a region that is near in the board's plane can lie behind poses that load the
+group that should rest at 0.02–0.03/s. The predictive balancer therefore prices every candidate pose
+by the fatigue each group would gain on the straight trip to it, and offers the affordable ones.
+
+Trip model: the player moves in a straight line in (pe, se, ar) from the grid pose they stand on, at
+most ``speed_rad_s`` in the board plane and ``rotation_rad_s`` in axial rotation (the laptop dot's
+limits, :class:`cuffguard.game.laptop.LaptopConfig`), so the trip lasts
+T = max(‖Δ(pe, se)‖ / speed, |Δar| / rotation) [s]. The gain of a group is the midpoint sum of its
+rate [1/s] at S evenly spaced nearest grid poses along the line, times T / S, with S at least
+``samples`` and at least the trip's length in grid steps (no cell on the way is skipped).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from cuffguard.control.fatigue_grid import GridAxes
+from cuffguard.control.regions import label_layers
+
+#: Cells priced per region: its nearest ones (the player heads for the nearest cell of a region).
+NEAREST_PER_REGION = 16
+
+
+@dataclass(frozen=True)
+class TripModel:
+    """``steps_rad`` grid step per index axis (ar, se, pe) [rad]; speeds [rad/s]; ``samples`` the fewest
+    samples per trip."""
+
+    steps_rad: tuple[float, float, float]
+    speed_rad_s: float = 0.6
+    rotation_rad_s: float = 0.8
+    samples: int = 12
+
+    def __post_init__(self) -> None:
+        if not (min(self.steps_rad) > 0 and self.speed_rad_s > 0 and self.rotation_rad_s > 0 and self.samples >= 1):
+            raise ValueError(f"invalid TripModel {self}")
+
+    @classmethod
+    def for_axes(cls, axes: GridAxes, speed_rad_s: float = 0.6, rotation_rad_s: float = 0.8) -> TripModel:
+        """The model on a grid's (evenly spaced) axes."""
+        steps = tuple(float(np.mean(np.diff(a))) for a in (axes.axial_rot, axes.shoulder_elv, axes.plane_elv))
+        return cls(steps, speed_rad_s, rotation_rad_s)  # type: ignore[arg-type]
+
+    def longest_s(self, shape: tuple[int, int, int]) -> float:
+        """Duration [s] of the longest trip on a grid of ``shape`` (corner to corner)."""
+        span = [(n - 1) * s for n, s in zip(shape, self.steps_rad, strict=True)]
+        return max(float(np.hypot(span[1], span[2])) / self.speed_rad_s, span[0] / self.rotation_rad_s)
+
+    def durations_s(self, start: tuple[int, int, int], cells: NDArray[np.intp]) -> NDArray[np.float64]:
+        """Trip durations [s] from grid index ``start`` to each of ``cells`` (N, 3) grid indices."""
+        d = (cells - np.asarray(start)) * np.asarray(self.steps_rad)
+        return np.maximum(np.hypot(d[:, 1], d[:, 2]) / self.speed_rad_s, np.abs(d[:, 0]) / self.rotation_rad_s)
+
+
+def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], cells: NDArray[np.intp],
+               model: TripModel) -> NDArray[np.float64]:
+    """(len(rates), N) fatigue [-] each rate grid [1/s] (shape of the grid) accrues on the trip from
+    ``start`` to each of ``cells`` (N, 3) (module docstring); 0 for the start cell itself."""
+    cells = np.asarray(cells, dtype=np.intp).reshape(-1, 3)
+    s = np.asarray(start, dtype=float)
+    # At least one sample per grid step of the longest trip, so a one-cell hot wall is never skipped.
+    samples = max(model.samples, int(np.abs(cells - s).max(initial=0)))
+    fractions = (np.arange(samples) + 0.5) / samples
+    points = np.rint(s + (cells - s)[:, None, :] * fractions[None, :, None]).astype(np.intp)  # (N, S, 3)
+    dt = model.durations_s(start, cells) / samples
+    out = np.empty((len(rates), len(cells)))
+    for i, r in enumerate(rates):
+        out[i] = r[points[..., 0], points[..., 1], points[..., 2]].sum(axis=1) * dt
+    return out
+
+
+def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowances: list[float],
+               start: tuple[int, int, int], model: TripModel, slack: float,
+               min_cells: int = 1) -> tuple[NDArray[np.bool_], float]:
+    """The regions of ``mask`` (per layer, in-plane connected, ≥ ``min_cells`` cells) that the player can
+    reach cheaply, and their price. A region's price is its cheapest cell's excess: the most any
+    group's trip gain exceeds its allowance [-]. Kept are the regions priced within ``slack`` [-] of
+    the cheapest (leaving the current pose costs the same whichever way the player goes, so the
+    cheapest trip may still exceed an allowance). Returns ``(mask, 0.0)`` when no trip on this grid
+    could exceed an allowance (early in a game: nothing to price) and ``(mask, inf)`` when no region
+    is big enough, and also ``(mask, 0.0)`` when ``start`` is in ``mask`` (the player stays where they
+    are). Each region is priced by its :data:`NEAREST_PER_REGION` nearest cells."""
+    if mask[start]:
+        return mask, 0.0  # the player stands on an offered pose: no trip to price
+    longest = model.longest_s(mask.shape)
+    if all(float(np.max(r)) * longest <= a for r, a in zip(rates, allowances, strict=True)):
+        return mask, 0.0
+    labels, n = label_layers(mask)
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    big = labels > 0
+    big[big] = sizes[labels[big]] >= min_cells
+    cells = np.argwhere(big)
+    if cells.size == 0:
+        return mask, float("inf")
+    ids = labels[tuple(cells.T)]
+    cells, ids = _nearest_per_region(cells, ids, model.durations_s(start, cells), NEAREST_PER_REGION)
+    gains = trip_gains(rates, start, cells, model)
+    excess = np.max(gains - np.asarray(allowances, dtype=float)[:, None], axis=0).clip(min=0.0)
+    price = np.full(n + 1, np.inf)
+    np.minimum.at(price, ids, excess)
+    best = float(price.min())
+    keep = price <= best + slack
+    keep[0] = False
+    return keep[labels], best
+
+
+def _nearest_per_region(cells: NDArray[np.intp], ids: NDArray[np.int32], durations: NDArray[np.float64],
+                        k: int) -> tuple[NDArray[np.intp], NDArray[np.int32]]:
+    """The ``k`` cells of each region with the shortest trips (the player heads for the nearest cell,
+    and pricing every cell of a large region costs milliseconds per update for nothing)."""
+    order = np.lexsort((durations, ids))
+    sorted_ids = ids[order]
+    first = np.searchsorted(sorted_ids, sorted_ids, side="left")
+    keep = order[np.arange(order.size) - first < k]
+    return cells[keep], ids[keep]
+
+
+def waypoints(mask: NDArray[np.bool_], safe: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Safe cells from which ``mask`` can be reached through safe cells (26-connected, the player's
+    trips change layer and plane at once): where to send a player whose every direct trip is dear."""
+    labels, _ = ndimage.label(safe, structure=np.ones((3, 3, 3), dtype=bool))
+    touching = np.unique(labels[ndimage.binary_dilation(mask, structure=np.ones((3, 3, 3), dtype=bool))])
+    return np.isin(labels, touching[touching > 0])
+
+
+__all__ = ["TripModel", "affordable", "trip_gains", "waypoints"]
