@@ -41,6 +41,27 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    together), so the trip never crosses a pose that overshoots on the way; and the switch hysteresis
    is at most ``switch_hysteresis_rel`` of the larger need — an absolute 0.02 kept loading the group
    that was nearly done while the other, 0.02 behind, waited (the 0.20:0.20 case's systematic +0.01).
+   If nothing reachable through safe poses fits even widened, the search runs again without that
+   restriction (before the fallback), and the fallback too offers the region nearest to the player.
+
+6. **Priced trips and safe waypoints** (``priced_trips``, ``waypoints``; :mod:`cuffguard.control.trips`).
+   Traces on the issue-12 muscle level: the trip to a region near in the board's plane often crosses
+   a band of poses (high elevation, mid axial rotation) that loads the supraspinatus at 0.02–0.03/s,
+   so the group that had to rest gained 0.01–0.03 on the way. Each candidate region is priced by the
+   fatigue each group would gain on a straight trip from the player's pose (the laptop dot's speeds),
+   and only the regions priced within ``margin`` of the cheapest are offered; when every direct trip
+   is dear, a region of safe poses that connects to the target through safe poses is offered first
+   if getting there is cheaper. Nothing is priced while the player stands on an offered pose, or
+   when no trip on the grid could cost a group its allowance (early in a game).
+
+7. **Finishing order** (``finish_last``). The group that finishes first waits at its target while
+   the other catches up, and every unchecked pose on the way adds to its overshoot; the group that
+   loads faster where it loads (on this model the supraspinatus: 0.024/s mean against 0.018/s)
+   picks up more that way. So when its target is the smaller one (it would arrive first) and both
+   groups are within ``finish_last_within`` (the other) and twice that (it) of their targets, it rests
+   while the other finishes first. Campaigns on tuning seeds: the 0.45:0.20 case's systematic
+   supraspinatus overshoot (−0.01 … −0.02) fell to −0.003 … 0.000; applied also to equal targets it made
+   the 0.20:0.20 case overshoot +0.008 instead, hence the target condition.
 
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.

@@ -82,12 +82,12 @@ def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowa
                min_cells: int = 1) -> tuple[NDArray[np.bool_], float]:
     """The regions of ``mask`` (per layer, in-plane connected, ≥ ``min_cells`` cells) that the player can
     reach cheaply, and their price. A region's price is its cheapest cell's excess: the most any
-    group's trip gain exceeds its allowance [-]. Kept are the regions priced within ``slack`` [-] of
-    the cheapest (leaving the current pose costs the same whichever way the player goes, so the
-    cheapest trip may still exceed an allowance). Returns ``(mask, 0.0)`` when no trip on this grid
-    could exceed an allowance (early in a game: nothing to price) and ``(mask, inf)`` when no region
-    is big enough, and also ``(mask, 0.0)`` when ``start`` is in ``mask`` (the player stays where they
-    are). Each region is priced by its :data:`NEAREST_PER_REGION` nearest cells."""
+    group's trip gain exceeds its allowance [-]; each region is priced by its :data:`NEAREST_PER_REGION`
+    nearest cells. Kept are the regions priced within ``slack`` [-] of the cheapest (leaving the
+    current pose costs the same whichever way the player goes, so the cheapest trip may still exceed
+    an allowance). ``mask`` itself is returned, unpriced, when the player already stands in it
+    (price 0), when no trip on this grid could exceed an allowance (early in a game; price 0) and
+    when no region is big enough (price inf)."""
     if mask[start]:
         return mask, 0.0  # the player stands on an offered pose: no trip to price
     longest = model.longest_s(mask.shape)
