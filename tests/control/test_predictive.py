@@ -25,6 +25,14 @@ def _one_layer(*rows: list[float]) -> np.ndarray:
     return np.array(rows, dtype=float)[None]
 
 
+def _constant_grid(infra_n: float, supra_n: float):
+    """A 3 × 3 × 3 grid with one bundle per group and the same force [N] at every pose."""
+    groups = {"infraspinatus": ("I",), "supraspinatus": ("S",)}
+    axes = GridAxes(np.linspace(-1, 1, 3), np.linspace(0, 1, 3), np.linspace(-1, 1, 3))
+    return build_static_grid(axes, lambda p: np.column_stack([infra_n + 0 * p[:, 0], supra_n + 0 * p[:, 0]]),
+                             ("I", "S"), groups)
+
+
 def test_predicted_overshoot_by_hand() -> None:
     g_n = np.array([0.02, 0.01, 0.01, -0.001])
     g_m = np.array([0.01, 0.01, 0.004, 0.01])
@@ -90,15 +98,12 @@ def test_both_done_is_game_over_and_bad_config_raises() -> None:
 
 
 def test_rate_correction_learns_a_force_underestimate() -> None:
-    groups = {"infraspinatus": ("I",), "supraspinatus": ("S",)}
-    axes = GridAxes(np.linspace(-1, 1, 3), np.linspace(0, 1, 3), np.linspace(-1, 1, 3))
-    grid = build_static_grid(axes, lambda p: np.column_stack([300 + 0 * p[:, 0], 200 + 0 * p[:, 0]]), ("I", "S"),
-                             groups)
+    grid = _constant_grid(300.0, 200.0)
     params = PeternelParams.from_max_force([1000.0, 550.0])
     bal = PredictiveBalancer(grid, params, {"infraspinatus": 0.9, "supraspinatus": 0.9},
                              PredictiveConfig(correct_rates=True, min_cells=1))
     v, ts = np.zeros(2), params.sample_time_s
-    pose = axes.poses()[0]
+    pose = grid.axes.poses()[0]
     for k in range(60):
         bal.update(v, pose, k * ts)
         v = step(v, np.array([450.0, 200.0]), ts, params)   # the true infraspinatus force is 1.5× the grid's
@@ -214,11 +219,8 @@ def test_priced_trips_offer_the_region_behind_a_clear_way() -> None:
 
 
 def test_finish_last_is_resolved_or_rejected_by_the_balancer() -> None:
-    groups = {"infraspinatus": ("I",), "supraspinatus": ("S",)}
-    axes = GridAxes(np.linspace(-1, 1, 3), np.linspace(0, 1, 3), np.linspace(-1, 1, 3))
     # The supraspinatus loads harder where it loads (300 N of 550 against 300 N of 1000): it finishes last.
-    grid = build_static_grid(axes, lambda p: np.column_stack([300 + 0 * p[:, 0], 300 + 0 * p[:, 0]]), ("I", "S"),
-                             groups)
+    grid = _constant_grid(300.0, 300.0)
     params = PeternelParams.from_max_force([1000.0, 550.0])
     assert PredictiveBalancer(grid, params, TARGETS)._last == "supraspinatus"
     assert PredictiveBalancer(grid, params, TARGETS, PredictiveConfig(finish_last=None))._last is None

@@ -61,7 +61,7 @@ def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, in
     mask = np.asarray(mask)
     if mask.ndim != 3 or mask.dtype != np.bool_:
         raise ValueError(f"mask must be a 3-D boolean array (layers, rows, cols), got {mask.dtype} {mask.shape}")
-    labels, n = ndimage.label(mask, structure=_STRUCTURE)
+    labels, n = label_layers(mask)
     if n == 0:
         return np.zeros_like(mask)
     flat = labels.ravel()
@@ -115,6 +115,14 @@ def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDAr
         return None
     labels, _ = ndimage.label(safe, structure=_STRUCTURE_3D)
     return labels == labels[start]
+
+
+def connected_to(target: NDArray[np.bool_], through: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Cells of ``through`` from which ``target`` can be reached through ``through`` cells (26-connected
+    as :func:`reachable_from`; a component counts when it touches ``target`` or one of its neighbours)."""
+    labels, _ = ndimage.label(through, structure=_STRUCTURE_3D)
+    touching = np.unique(labels[ndimage.binary_dilation(target, structure=_STRUCTURE_3D)])
+    return np.isin(labels, touching[touching > 0])
 
 
 def _anchor_label(layer_labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDArray[np.intp],

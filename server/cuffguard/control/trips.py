@@ -20,10 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from cuffguard.control.fatigue_grid import GridAxes
-from cuffguard.control.regions import label_layers
+from cuffguard.control.regions import connected_to, label_layers
 
 #: Cells priced per region: its nearest ones (the player heads for the nearest cell of a region).
 NEAREST_PER_REGION = 16
@@ -124,11 +123,9 @@ def _nearest_per_region(cells: NDArray[np.intp], ids: NDArray[np.int32], duratio
 
 
 def waypoints(mask: NDArray[np.bool_], safe: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """Safe cells from which ``mask`` can be reached through safe cells (26-connected, the player's
-    trips change layer and plane at once): where to send a player whose every direct trip is dear."""
-    labels, _ = ndimage.label(safe, structure=np.ones((3, 3, 3), dtype=bool))
-    touching = np.unique(labels[ndimage.binary_dilation(mask, structure=np.ones((3, 3, 3), dtype=bool))])
-    return np.isin(labels, touching[touching > 0])
+    """Safe cells from which ``mask`` can be reached through safe cells (the player's trips change layer
+    and plane at once): where to send a player whose every direct trip is dear."""
+    return connected_to(mask, safe)
 
 
 __all__ = ["TripModel", "affordable", "trip_gains", "waypoints"]
