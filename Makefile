@@ -13,11 +13,13 @@ WEB_SRC := $(shell find web/src web/static web/scripts -type f) $(wildcard share
 run: setup
 	$(BIN)/cuffguard run
 
+# Two pytest workers, whole files each (--dist loadfile): a file's module-scoped servers and
+# browsers are started once, in one worker; most tests wait on them rather than compute.
 test: setup chromium
 	$(BIN)/ruff check server tests
 	$(BIN)/mypy
 	cd web && npm run typecheck
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 setup: $(STAMP) web/dist/index.html var/cache/.grids
 

@@ -78,29 +78,31 @@ def _angles_payload(**override) -> bytes:
 _DROP = object()
 
 
-@pytest.mark.parametrize(
-    ("payload", "reason"),
-    [
-        (b"", "malformed"),
-        (b"\xc1", "malformed"),
-        (b"not msgpack at all", "schema"),
-        (codec.encode(codec.new(ShoulderAngles, seq=1, angles=[0, 0, 0]))[:-3], "malformed"),
-        (msgspec.msgpack.encode([1, 2, 3]), "schema"),
-        (_angles_payload(v=2), "version"),
-        (_angles_payload(v=0), "version"),
-        (_angles_payload(v="1"), "version"),
-        (_angles_payload(type="robot_state"), "schema"),
-        (_angles_payload(extra=1), "schema"),
-        (_angles_payload(seq=_DROP), "schema"),
-        (_angles_payload(seq=-1), "header"),
-        (_angles_payload(t_ns=0), "header"),
-        (_angles_payload(seq="7"), "schema"),
-        (_angles_payload(angles=b"\x00" * 16), "array"),
-        (_angles_payload(angles=[0.1, 0.2, 0.3]), "schema"),
-        (_angles_payload(angles=codec.pack([0.0, math.nan, 0.0])), "non_finite"),
-        (_angles_payload(angles=codec.pack([0.0, math.inf, 0.0])), "non_finite"),
-    ],
-)
+# Ids by position and reason: the payloads carry t_ns, and ids made from them would differ between
+# collections (pytest-xdist's workers must collect the same tests).
+_MALFORMED = [
+    (b"", "malformed"),
+    (b"\xc1", "malformed"),
+    (b"not msgpack at all", "schema"),
+    (codec.encode(codec.new(ShoulderAngles, seq=1, angles=[0, 0, 0]))[:-3], "malformed"),
+    (msgspec.msgpack.encode([1, 2, 3]), "schema"),
+    (_angles_payload(v=2), "version"),
+    (_angles_payload(v=0), "version"),
+    (_angles_payload(v="1"), "version"),
+    (_angles_payload(type="robot_state"), "schema"),
+    (_angles_payload(extra=1), "schema"),
+    (_angles_payload(seq=_DROP), "schema"),
+    (_angles_payload(seq=-1), "header"),
+    (_angles_payload(t_ns=0), "header"),
+    (_angles_payload(seq="7"), "schema"),
+    (_angles_payload(angles=b"\x00" * 16), "array"),
+    (_angles_payload(angles=[0.1, 0.2, 0.3]), "schema"),
+    (_angles_payload(angles=codec.pack([0.0, math.nan, 0.0])), "non_finite"),
+    (_angles_payload(angles=codec.pack([0.0, math.inf, 0.0])), "non_finite"),
+]
+
+
+@pytest.mark.parametrize(("payload", "reason"), _MALFORMED, ids=[f"{k}-{r}" for k, (_, r) in enumerate(_MALFORMED)])
 def test_malformed_payloads_are_rejected_with_a_reason(payload: bytes, reason: str) -> None:
     with pytest.raises(codec.DecodeError) as info:
         codec.decode(payload, ShoulderAngles)
