@@ -48,9 +48,15 @@ def test_build_table_needs_a_model(capsys, tmp_path) -> None:
 @pytest.mark.parametrize("qp", ["daqp", "osqp"])
 def test_bench_muscles_reports_the_keys_the_issue_checks(capsys, qp) -> None:
     # Speed is not asserted (the benchmark's job); the keys, the solver and the failure count are.
-    code, out = _json(capsys, ["bench", "muscles", "--steps", "20", "--opensim-poses", "0", "--qp", qp, "--json"])
+    code, out = _json(capsys, ["bench", "muscles", "--steps", "20", "--repeats", "3", "--opensim-poses", "0",
+                               "--qp", qp, "--json"])
     assert code == 0
-    for key in ("step_us_median", "step_us_p99", "step_cpu_us_median", "step_cpu_us_p99", "load_avg_1min"):
+    for key in ("step_us_median", "step_us_p99", "step_cpu_us_median", "step_cpu_us_p99", "load_avg_1min",
+                "step_us_median_all", "step_us_p99_all"):
         assert out[key] > 0
+    # The headline is the fastest of the repeats (the machine's speed varies), every repeat listed.
+    assert len(out["step_us_median_repeats"]) == 3 and out["repeats"] == 3
+    assert out["step_us_median"] == min(out["step_us_median_repeats"])
+    assert out["step_us_median"] <= out["step_us_median_all"] + 0.1  # to the reported rounding
     assert out["qp_solver"] == qp and out["failed_steps"] == 0 and out["steps"] == 20
     assert out["stability"] and out["passive"] and out["cone"] == "mid"

@@ -16,7 +16,7 @@ V' = 1 − (1 − V)·exp(−k·f·dt/C) when loading, V' = V·exp(−k·R·dt/C
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,6 +47,14 @@ class PeternelParams:
     recovery_n: float = 0.5
     slowdown: float = 0.1
     sample_time_s: float = 1.0 / 3.0
+    #: −k/C [1/(N·s)], derived: :func:`step`'s decay exponent per newton and second.
+    decay_per_ns: NDArray[np.float64] = field(init=False, repr=False, compare=False)
+    #: Whether some threshold is negative, i.e. a loading force can be negative (clipped to 0 in :func:`step`).
+    negative_threshold: bool = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "decay_per_ns", -self.slowdown / np.asarray(self.capacity_ns, dtype=float))
+        object.__setattr__(self, "negative_threshold", bool(np.any(np.asarray(self.threshold_n) < 0.0)))
 
     @classmethod
     def from_max_force(
@@ -91,8 +99,17 @@ def step(v: ArrayLike, force_n: ArrayLike, dt_s: float, p: PeternelParams) -> ND
     f = np.asarray(force_n, dtype=float)
     loading = f >= p.threshold_n
     # One exponential per muscle: the decay rate is k·f/C when loading and k·R/C when recovering.
-    decay = np.exp(-(p.slowdown * dt_s) * np.where(loading, np.maximum(f, 0.0), p.recovery_n) / p.capacity_ns)
-    return np.where(loading, 1.0 - (1.0 - v) * decay, v * decay)
+    decay = np.where(loading, f, p.recovery_n)
+    if p.negative_threshold:
+        np.maximum(decay, 0.0, out=decay)
+    decay *= p.decay_per_ns * dt_s
+    np.exp(decay, out=decay)
+    # Both branches at once, with L = 1 when loading and 0 otherwise: V' = L + (V − L)·decay
+    # (1 − (1 − V)·decay and V·decay, the same to rounding). Few numpy calls: this runs per sample.
+    out = v - loading
+    out *= decay
+    out += loading
+    return out
 
 
 def time_to_reach(v0: ArrayLike, v_target: ArrayLike, force_n: ArrayLike, p: PeternelParams) -> NDArray[np.float64]:

@@ -44,7 +44,10 @@ class StabilityCone:
 
     def angle_to_axis(self, force: ArrayLike) -> float:
         """Angle [rad] between ``force`` and the cone axis (nan for a zero force)."""
-        x, y, z = np.asarray(force, dtype=float).tolist()  # plain floats: this runs every frame
+        x, y, z = np.asarray(force, dtype=float).tolist()
+        return self._angle_of(x, y, z)
+
+    def _angle_of(self, x: float, y: float, z: float) -> float:
         norm = math.sqrt(x * x + y * y + z * z)
         if norm == 0.0 or not math.isfinite(norm):
             return float("nan")
@@ -54,6 +57,10 @@ class StabilityCone:
     def margin_rad(self, force: ArrayLike) -> float:
         """Half-angle minus the force's angle to the axis: positive inside the cone."""
         return self.half_angle_rad - self.angle_to_axis(force)
+
+    def margin_of(self, x: float, y: float, z: float) -> float:
+        """:meth:`margin_rad` of the force (x, y, z) given as plain floats (the per-frame path)."""
+        return self.half_angle_rad - self._angle_of(x, y, z)
 
 
 def cone_basis(axis: Array) -> tuple[Array, Array]:

@@ -198,7 +198,8 @@ class RMRSolver:
         assert dense is not None
         qc, clamped = self.geometry.clamp_fast(q)
         rows = self.geometry.packed(qc)
-        z = np.array([0.0, *self.arm.loads(qc, qd, qdd, wrench_brace)])  # (0, τ, F_0): see DenseRMRQP.load
+        loads = self.arm.loads(qc, qd, qdd, wrench_brace)  # [τ (3), F_0 (3)] as floats
+        z = np.array([0.0, *loads])  # (0, τ, F_0): see DenseRMRQP.load
         gain, fp = self._forces(rows[:, 0])
         if not self.options.passive:
             fp = self._no_passive
@@ -210,8 +211,8 @@ class RMRSolver:
             dense.cold()
             x, status, more = dense.solve()
             iterations += more
-        return self._finish(None if x is None else x[: self.n], status, iterations, rows, gain, fp, z[1:4], z[4:],
-                            lo, hi, clamped, dt_s)
+        return self._finish(None if x is None else x[: self.n], status, iterations, rows, gain, fp, loads[:3],
+                            loads[3:], lo, hi, clamped, dt_s)
 
     def _bounds_into(self, dt_s: float | None, lo: Array, hi: Array) -> None:
         """:meth:`_bounds` written into ``lo``/``hi`` in place."""
@@ -309,29 +310,31 @@ class RMRSolver:
             res, ok, iterations = self._attempt()
             x, status = (res.x[: self.n] if ok else None), str(res.info.status)
         rows = np.hstack([geo.lengths_m[:, None], geo.moment_arms_m, geo.directions])
-        return self._finish(x, status, iterations, rows, gain, fp, tau, f0, lo, hi, clamped, dt_s)
+        return self._finish(x, status, iterations, rows, gain, fp, tau.tolist(), f0.tolist(), lo, hi, clamped, dt_s)
 
     def _finish(self, x: Array | None, status: str, iterations: int, rows: Array, gain: Array, fp: Array,
-                tau: Array, f0: Array, lo: Array, hi: Array, clamped: bool, dt_s: float | None) -> RMRResult:
+                tau: list[float], f0: list[float], lo: Array, hi: Array, clamped: bool,
+                dt_s: float | None) -> RMRResult:
         """The frame's result from the solver's activations ``x`` (None: not solved); ``rows`` (n, 7)
-        as :meth:`MuscleGeometry.packed` (length, moment arms, pull directions)."""
+        as :meth:`MuscleGeometry.packed` (length, moment arms, pull directions); τ [N·m] and F_0 [N]
+        as plain floats (the 3-vector arithmetic below costs less on floats than in numpy calls)."""
         n = self.n
         if x is None:
             self._since_ok_s += dt_s or 0.0
             nan_n, nan3 = np.full(n, np.nan), np.full(3, np.nan)
-            return RMRResult(nan_n, nan_n.copy(), nan3, nan3.copy(), float("nan"), status, False, tau,
+            return RMRResult(nan_n, nan_n.copy(), nan3, nan3.copy(), float("nan"), status, False, np.array(tau),
                              clamped, iterations, nan_n.copy())
         a = np.minimum(np.maximum(x, lo), hi)
         active = gain * a
         forces = active + fp
-        pulled = forces @ rows  # (Σ l·F (unused), Σ R·F, Σ d·F)
-        reaction = pulled[4:] - f0
+        _, m0, m1, m2, d0, d1, d2 = (forces @ rows).tolist()  # (Σ l·F (unused), Σ R·F, Σ d·F)
+        fx, fy, fz = d0 - f0[0], d1 - f0[1], d2 - f0[2]
         # The reserves close the torque balance exactly: they absorb the solver's primal residual
         # (within its tolerance) on top of the reserve torque it chose, so Σ R·F + r = τ holds to rounding.
-        reserves = tau - pulled[1:4]
+        reserves = np.array([tau[0] - m0, tau[1] - m1, tau[2] - m2])
         self._a_prev, self._since_ok_s = a, 0.0
-        return RMRResult(a, forces, reserves, reaction, self.cone.margin_rad(reaction), status, True,
-                         tau, clamped, iterations, active)
+        return RMRResult(a, forces, reserves, np.array([fx, fy, fz]), self.cone.margin_of(fx, fy, fz), status,
+                         True, np.array(tau), clamped, iterations, active)
 
 
 # static_forces lives in its own module (one concept per file); re-exported here as the contract names it.
