@@ -208,6 +208,7 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.wait_for_url(re.compile(r"/patients/\d+$"))
         patient_id = int(page.url.rsplit("/", 1)[1])
         page.get_by_role("heading", name=re.compile(PATIENT["code"])).wait_for()
+        assert page.locator("p.crumbs [aria-current=page]").inner_text() == PATIENT["code"]
         page.goto(web_server.base_url + "/patients")
         page.get_by_label("Search patients").fill("web-7")
         page.get_by_role("link", name=PATIENT["code"]).wait_for()
@@ -226,6 +227,10 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.get_by_role("button", name="Create session").click()
         page.wait_for_url(re.compile(r"/sessions/\d+$"))
         session_id = int(page.url.rsplit("/", 1)[1])
+        # The trail ends on this page: Patients › the patient › this session.
+        crumbs = page.locator("p.crumbs")
+        crumbs.get_by_role("link", name=PATIENT["code"]).wait_for()
+        assert crumbs.locator("[aria-current=page]").inner_text() == f"Session {session_id}"
 
         # Live view: the patient link, Start, the 3D view on request (software WebGL costs a core).
         assert page.locator("iframe").count() == 0

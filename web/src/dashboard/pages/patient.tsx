@@ -75,7 +75,7 @@ export function PatientPage({ id }: { id: number }) {
   const p = patient.data;
   return (
     <main class="page">
-      <p class="crumbs"><Link href="/patients">Patients</Link> ›</p>
+      <p class="crumbs"><Link href="/patients">Patients</Link> › <span aria-current="page">{p?.code ?? `Patient ${id}`}</span></p>
       <div class="title-row">
         <h1>{p ? `${p.code}${p.display_name ? ` · ${p.display_name}` : ""}` : `Patient ${id}`}</h1>
         <div class="actions">
