@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from cuffguard.control.regions import largest_region_per_layer, reachable_from
+from cuffguard.control.regions import label_layers, largest_region_per_layer, reachable_from, restrict_labels
 
 
 def _components(layer: np.ndarray) -> list[set[tuple[int, int]]]:
@@ -144,3 +144,27 @@ def test_nearest_everywhere_matches_brute_force(m: np.ndarray, row: int, col: in
             continue  # no region of that size: the layer keeps its largest (covered above)
         dist = [min((r - row) ** 2 + (c - col) ** 2 for r, c in comp) for comp in big]
         assert kept in [comp for comp, d in zip(big, dist, strict=True) if d == min(dist)]
+
+
+@settings(max_examples=80, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(1, 4), st.integers(1, 7), st.integers(1, 7))),
+       st.integers(0, 2**16), st.integers(0, 6), st.integers(0, 6), st.integers(1, 4), st.booleans())
+def test_a_given_labelling_of_whole_regions_gives_the_same_board(m: np.ndarray, pick: int, row: int, col: int,
+                                                                 min_cells: int, nearest: bool) -> None:
+    # The predictive balancer labels a mask once, keeps some of its regions (the affordable trips)
+    # and hands that labelling on: the result must be what labelling the kept cells afresh gives.
+    labels = label_layers(m)
+    keep = np.array([True] + [bool(pick >> (i % 16) & 1) for i in range(labels[1])])
+    cells = keep[labels[0]] & m
+    row, col = min(row, m.shape[1] - 1), min(col, m.shape[2] - 1)
+    kw = dict(anchor=(m.shape[0] - 1, row, col), anchor_min_cells=min_cells, drop_smaller_than=min_cells,
+              nearest_everywhere=nearest)
+    fresh = largest_region_per_layer(cells, **kw)
+    np.testing.assert_array_equal(largest_region_per_layer(cells, labelled=restrict_labels(labels, cells), **kw), fresh)
+    np.testing.assert_array_equal(largest_region_per_layer(m, labelled=labels, **kw), largest_region_per_layer(m, **kw))
+
+
+def test_a_labelling_of_another_shape_is_refused() -> None:
+    m = np.ones((2, 3, 3), dtype=bool)
+    with pytest.raises(ValueError, match="do not fit"):
+        largest_region_per_layer(m, labelled=label_layers(np.ones((2, 3, 4), dtype=bool)))

@@ -112,12 +112,14 @@ def normalise(values: NDArray[np.float64], allowed: NDArray[np.bool_]) -> NDArra
 
 def finish(allowed: NDArray[np.bool_], values: NDArray[np.float64], config: BalancerConfig,
            anchor: tuple[int, int, int] | None = None, anchor_min_cells: int = 1,
-           nearest_everywhere: bool = False, **fields: object) -> BalancerOutput:
+           nearest_everywhere: bool = False, labels: tuple[NDArray[np.int32], int] | None = None,
+           **fields: object) -> BalancerOutput:
     """Largest region per layer (or the player's own, see :func:`largest_region_per_layer`; regions
-    under ``anchor_min_cells`` dropped), then the intensity map over what is left."""
+    under ``anchor_min_cells`` dropped; ``labels`` the mask's labelling if the caller has it), then the
+    intensity map over what is left."""
     if config.largest_region:
         allowed = largest_region_per_layer(allowed, anchor, anchor_min_cells, drop_smaller_than=anchor_min_cells,
-                                           nearest_everywhere=nearest_everywhere)
+                                           nearest_everywhere=nearest_everywhere, labelled=labels)
     return BalancerOutput(allowed=allowed, intensity=normalise(values, allowed), **fields)  # type: ignore[arg-type]
 
 

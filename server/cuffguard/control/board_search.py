@@ -13,10 +13,13 @@ from numpy.typing import NDArray
 
 from cuffguard.control.balancer import BalancerConfig, BalancerOutput, finish, normalise
 from cuffguard.control.predictive_config import PredictiveConfig
+from cuffguard.control.regions import label_layers, restrict_labels
 from cuffguard.control.trips import TripModel, affordable, waypoints
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
+#: A mask's :func:`~cuffguard.control.regions.label_layers` (labels, count), or None when not computed.
+Labels = tuple[NDArray[np.int32], int] | None
 
 
 @dataclass(frozen=True)
@@ -89,9 +92,10 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
     if not band.any():
         return None
     values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
-    for cells in _candidates(f, (z[f.n] + margin, z[f.m] + margin), band, reach):
-        out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, mode="ratio", needs=f.n,
-                     ratio=f.ratio, threshold=bound, widened=widened, levels=dict(f.levels), game_over=False)
+    for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), band, reach):
+        out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode="ratio",
+                     needs=f.n, ratio=f.ratio, threshold=bound, widened=widened, levels=dict(f.levels),
+                     game_over=False)
         if playable(out, cfg, cfg.ratio_min_cells):
             return out
     return None
@@ -110,8 +114,8 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
     n_allow = z[f.n] + margin if z[f.m] > 0 else np.inf  # once m is done, n's crossing ends the game
-    for cells in _candidates(f, (n_allow, max(z[f.m], 0.0) + rest_margin), rest, reach):
-        out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, mode=mode,
+    for cells, labels in _candidates(f, (n_allow, max(z[f.m], 0.0) + rest_margin), rest, reach):
+        out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode=mode,
                      needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),
                      game_over=False)
         if playable(out, cfg):
@@ -119,25 +123,29 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
     return None
 
 
-def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[Mask]:
-    """The masks to try, best first: ``mask`` (its part in ``reach`` if there is one), priced by rule 6
-    — a safe waypoint when every direct trip is dear and a waypoint is cheaper, then the affordable
-    trips, then all of it. ``allowances`` [-] are n's and m's."""
+def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[tuple[Mask, Labels]]:
+    """The masks to try, best first, each with its labelling when known: ``mask`` (its part in
+    ``reach`` if there is one), priced by rule 6 — a safe waypoint when every direct trip is dear and
+    a waypoint is cheaper, then the affordable trips, then all of it. ``allowances`` [-] are n's and
+    m's. The affordable regions are whole regions of ``mask``, so one labelling serves both (labelling
+    is most of an end-game update's cost)."""
     if reach is not None and (mask & reach).any():
         mask = mask & reach
     cfg = f.config
     if f.trips is None or f.anchor is None or not cfg.priced_trips:
-        return [mask]
+        return [(mask, None)]
     rates = [f.p_n, f.p_m]
-    cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells)
+    labels = None if mask[f.anchor] else label_layers(mask)  # affordable prices nothing on an offered pose
+    cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells, labels)
     if cheap is mask:
-        return [mask]
-    out = [cheap, mask]
+        return [(mask, labels)]
+    out: list[tuple[Mask, Labels]] = [(cheap, None if labels is None else restrict_labels(labels, cheap)),
+                                      (mask, labels)]
     if cost > cfg.margin and cfg.waypoints:
         via, via_cost = affordable(waypoints(mask, f.valid & f.slow_both), rates, list(allowances), f.anchor,
                                    f.trips, cfg.margin, cfg.min_cells)
         if via_cost + cfg.margin < cost:
-            out.insert(0, via)
+            out.insert(0, (via, None))
     return out
 
 

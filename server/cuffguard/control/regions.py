@@ -46,7 +46,8 @@ def _layer_of_labels(labels: NDArray[np.int32], n: int) -> NDArray[np.intp]:
 
 def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, int] | None = None,
                              anchor_min_cells: int = 1, drop_smaller_than: int = 1,
-                             nearest_everywhere: bool = False) -> NDArray[np.bool_]:
+                             nearest_everywhere: bool = False,
+                             labelled: tuple[NDArray[np.int32], int] | None = None) -> NDArray[np.bool_]:
     """Keep, in every layer ``mask[k]``, only the largest 8-connected region (ties: the first found).
 
     Layers without any allowed point stay empty. With ``anchor`` = the player's (layer, row, col), the
@@ -57,11 +58,16 @@ def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, in
     With ``nearest_everywhere`` every layer keeps the region nearest to the anchor's (row, col)
     instead of its largest: a player who turns to another layer keeps the dot where it is, so the
     nearest region there is the shortest trip through cells nobody checked.
+    ``labelled``: :func:`label_layers` of ``mask`` when the caller has it — or of a larger mask that
+    ``mask`` takes whole regions of, with the other regions' labels set to 0 (:func:`restrict_labels`);
+    the result is the same, without labelling again (the predictive balancer prices the regions first).
     """
     mask = np.asarray(mask)
     if mask.ndim != 3 or mask.dtype != np.bool_:
         raise ValueError(f"mask must be a 3-D boolean array (layers, rows, cols), got {mask.dtype} {mask.shape}")
-    labels, n = label_layers(mask)
+    if labelled is not None and labelled[0].shape != mask.shape:
+        raise ValueError(f"labels of shape {labelled[0].shape} do not fit the mask {mask.shape}")
+    labels, n = label_layers(mask) if labelled is None else labelled
     if n == 0:
         return np.zeros_like(mask)
     flat = labels.ravel()
@@ -106,6 +112,13 @@ def label_layers(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
     """Connected regions of every layer (in-plane 8-connectivity, none across layers): labels, count."""
     labels, n = ndimage.label(mask, structure=_STRUCTURE)
     return labels, int(n)
+
+
+def restrict_labels(labels: tuple[NDArray[np.int32], int], cells: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    """The labelling of ``cells``, a union of whole regions of the labelled mask: the other regions'
+    cells set to 0, the numbers and the count unchanged (so the kept regions stay in scan order)."""
+    lab, n = labels
+    return np.where(cells, lab, 0).astype(lab.dtype, copy=False), n
 
 
 def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDArray[np.bool_] | None:

@@ -78,7 +78,8 @@ def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], ce
 
 def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowances: list[float],
                start: tuple[int, int, int], model: TripModel, slack: float,
-               min_cells: int = 1) -> tuple[NDArray[np.bool_], float]:
+               min_cells: int = 1, labelled: tuple[NDArray[np.int32], int] | None = None
+               ) -> tuple[NDArray[np.bool_], float]:
     """The regions of ``mask`` (per layer, in-plane connected, ≥ ``min_cells`` cells) that the player can
     reach cheaply, and their price. A region's price is its cheapest cell's excess: the most any
     group's trip gain exceeds its allowance [-]; each region is priced by its :data:`NEAREST_PER_REGION`
@@ -86,13 +87,14 @@ def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowa
     current pose costs the same whichever way the player goes, so the cheapest trip may still exceed
     an allowance). ``mask`` itself is returned, unpriced, when the player already stands in it
     (price 0), when no trip on this grid could exceed an allowance (early in a game; price 0) and
-    when no region is big enough (price inf)."""
+    when no region is big enough (price inf). ``labelled``: :func:`label_layers` of ``mask``, if the
+    caller has it."""
     if mask[start]:
         return mask, 0.0  # the player stands on an offered pose: no trip to price
     longest = model.longest_s(mask.shape)
     if all(float(np.max(r)) * longest <= a for r, a in zip(rates, allowances, strict=True)):
         return mask, 0.0
-    labels, n = label_layers(mask)
+    labels, n = label_layers(mask) if labelled is None else labelled
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
     big = labels > 0
     big[big] = sizes[labels[big]] >= min_cells
