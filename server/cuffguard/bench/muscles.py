@@ -20,8 +20,13 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:  # imported lazily at run time: `cuffguard bench --help` must not load the model
+    from cuffguard.fatigue.peternel import PeternelParams
+    from cuffguard.muscles.rmr import RMRSolver
 
 NAME = "muscles"
 HELP = "muscle-level step (geometry + inverse dynamics + RMR + fatigue) per sample"
@@ -52,8 +57,8 @@ def trajectory(steps: int, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return q, qd, qdd
 
 
-def _timed(solver, params, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, wrench: np.ndarray,
-           warm: int) -> dict:
+def _timed(solver: RMRSolver, params: PeternelParams, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+           wrench: np.ndarray, warm: int) -> dict:
     """One timed run of the trajectory from a reset solver: per-step wall and CPU time [µs] after
     ``warm`` steps, QP iterations, failed steps and the largest reserve [N·m]."""
     from cuffguard.fatigue.peternel import step
