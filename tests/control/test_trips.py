@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from cuffguard.control.fatigue_grid import GridAxes
+from cuffguard.control.predictive_config import PredictiveConfig
 from cuffguard.control.trips import TripModel, affordable, trip_gains, waypoints
 
 STEP = np.radians(5.0)
@@ -90,8 +91,17 @@ def test_waypoints_are_the_safe_cells_connected_to_the_target() -> None:
 
 def test_for_axes_uses_the_grid_steps() -> None:
     axes = GridAxes.thesis(np.radians(5.0))
-    m = TripModel.for_axes(axes)
+    m = TripModel.for_axes(axes, 0.6, 0.8)
     steps = [np.diff(a).mean() for a in (axes.axial_rot, axes.shoulder_elv, axes.plane_elv)]
     assert m.steps_rad == pytest.approx(steps)
+    assert (m.speed_rad_s, m.rotation_rad_s) == (0.6, 0.8)
     with pytest.raises(ValueError):
         TripModel((STEP, STEP, 0.0))
+
+
+def test_trips_are_priced_at_the_laptop_dots_speed_limits_by_default() -> None:
+    # The config's trip speeds are copies of the game's dot limits (control must not import game).
+    from cuffguard.game.laptop import LaptopConfig
+
+    cfg, dot = PredictiveConfig(), LaptopConfig()
+    assert (cfg.trip_speed_rad_s, cfg.trip_rotation_rad_s) == (dot.speed_rad_s, dot.rotation_rad_s)

@@ -34,7 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.control.fatigue_grid import RateModel, StaticForceGrid, group_levels
-from cuffguard.control.regions import largest_region_per_layer
+from cuffguard.control.regions import Labelling, largest_region_per_layer
 from cuffguard.fatigue.peternel import PeternelParams
 
 
@@ -112,7 +112,7 @@ def normalise(values: NDArray[np.float64], allowed: NDArray[np.bool_]) -> NDArra
 
 def finish(allowed: NDArray[np.bool_], values: NDArray[np.float64], config: BalancerConfig,
            anchor: tuple[int, int, int] | None = None, anchor_min_cells: int = 1,
-           nearest_everywhere: bool = False, labels: tuple[NDArray[np.int32], int] | None = None,
+           nearest_everywhere: bool = False, labels: Labelling | None = None,
            **fields: object) -> BalancerOutput:
     """Largest region per layer (or the player's own, see :func:`largest_region_per_layer`; regions
     under ``anchor_min_cells`` dropped; ``labels`` the mask's labelling if the caller has it), then the

@@ -13,13 +13,13 @@ from numpy.typing import NDArray
 
 from cuffguard.control.balancer import BalancerConfig, BalancerOutput, finish, normalise
 from cuffguard.control.predictive_config import PredictiveConfig
-from cuffguard.control.regions import label_layers, restrict_labels
+from cuffguard.control.regions import Labelling, label_layers, restrict_labels
 from cuffguard.control.trips import TripModel, affordable, waypoints
 
 Array = NDArray[np.float64]
 Mask = NDArray[np.bool_]
-#: A mask's :func:`~cuffguard.control.regions.label_layers` (labels, count), or None when not computed.
-Labels = tuple[NDArray[np.int32], int] | None
+#: A mask to offer and its labelling when already computed (:func:`~cuffguard.control.regions.label_layers`).
+Candidate = tuple[Mask, Labelling | None]
 
 
 @dataclass(frozen=True)
@@ -40,11 +40,15 @@ class Frame:
     overshoot: Array | None
     slow_both: Mask
     levels: Mapping[str, float]
-    ratio: float
     sample_time_s: float
     anchor: tuple[int, int, int] | None
     trips: TripModel | None
     config: PredictiveConfig
+
+    @property
+    def ratio(self) -> float:
+        """n's need over m's (inf once m is done): the ratio the boards report."""
+        return self.z[self.n] / self.z[self.m] if self.z[self.m] > 0 else float("inf")
 
     @property
     def base(self) -> BalancerConfig:
@@ -123,7 +127,7 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
     return None
 
 
-def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[tuple[Mask, Labels]]:
+def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[Candidate]:
     """The masks to try, best first, each with its labelling when known: ``mask`` (its part in
     ``reach`` if there is one), priced by rule 6 — a safe waypoint when every direct trip is dear and
     a waypoint is cheaper, then the affordable trips, then all of it. ``allowances`` [-] are n's and
@@ -139,7 +143,7 @@ def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Ma
     cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells, labels)
     if cheap is mask:
         return [(mask, labels)]
-    out: list[tuple[Mask, Labels]] = [(cheap, None if labels is None else restrict_labels(labels, cheap)),
+    out: list[Candidate] = [(cheap, None if labels is None else restrict_labels(labels, cheap)),
                                       (mask, labels)]
     if cost > cfg.margin and cfg.waypoints:
         via, via_cost = affordable(waypoints(mask, f.valid & f.slow_both), rates, list(allowances), f.anchor,

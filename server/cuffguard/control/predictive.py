@@ -136,7 +136,7 @@ def predictive_balance(
     slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
     frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
                   predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
-                  slow_both, levels, z[n] / z[m] if z[m] > 0 else float("inf"), sample_time_s, anchor, trips, config)
+                  slow_both, levels, sample_time_s, anchor, trips, config)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)

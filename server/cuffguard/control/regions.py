@@ -22,6 +22,9 @@ _STRUCTURE[1] = True
 # Full 26-connectivity for the player's trips (:func:`reachable_from`): layer and plane change together.
 _STRUCTURE_3D = np.ones((3, 3, 3), dtype=bool)
 
+#: A mask's :func:`label_layers`: the label array (0 = not in the mask) and the number of labels.
+Labelling = tuple[NDArray[np.int32], int]
+
 
 def _layer_of_labels(labels: NDArray[np.int32], n: int) -> NDArray[np.intp]:
     """Layer index of every label (index 0 = background).
@@ -47,7 +50,7 @@ def _layer_of_labels(labels: NDArray[np.int32], n: int) -> NDArray[np.intp]:
 def largest_region_per_layer(mask: NDArray[np.bool_], anchor: tuple[int, int, int] | None = None,
                              anchor_min_cells: int = 1, drop_smaller_than: int = 1,
                              nearest_everywhere: bool = False,
-                             labelled: tuple[NDArray[np.int32], int] | None = None) -> NDArray[np.bool_]:
+                             labelled: Labelling | None = None) -> NDArray[np.bool_]:
     """Keep, in every layer ``mask[k]``, only the largest 8-connected region (ties: the first found).
 
     Layers without any allowed point stay empty. With ``anchor`` = the player's (layer, row, col), the
@@ -108,13 +111,13 @@ def _nearest_labels(labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDA
     return np.where(found, labels.reshape(n_layers, -1)[np.arange(n_layers), at], 0)
 
 
-def label_layers(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+def label_layers(mask: NDArray[np.bool_]) -> Labelling:
     """Connected regions of every layer (in-plane 8-connectivity, none across layers): labels, count."""
     labels, n = ndimage.label(mask, structure=_STRUCTURE)
     return labels, int(n)
 
 
-def restrict_labels(labels: tuple[NDArray[np.int32], int], cells: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+def restrict_labels(labels: Labelling, cells: NDArray[np.bool_]) -> Labelling:
     """The labelling of ``cells``, a union of whole regions of the labelled mask: the other regions'
     cells set to 0, the numbers and the count unchanged (so the kept regions stay in scan order)."""
     lab, n = labels

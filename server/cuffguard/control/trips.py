@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from cuffguard.control.fatigue_grid import GridAxes
-from cuffguard.control.regions import connected_to, label_layers
+from cuffguard.control.regions import Labelling, connected_to, label_layers
 
 #: Cells priced per region: its nearest ones (the player heads for the nearest cell of a region).
 NEAREST_PER_REGION = 16
@@ -43,8 +43,9 @@ class TripModel:
             raise ValueError(f"invalid TripModel {self}")
 
     @classmethod
-    def for_axes(cls, axes: GridAxes, speed_rad_s: float = 0.6, rotation_rad_s: float = 0.8) -> TripModel:
-        """The model on a grid's (evenly spaced) axes."""
+    def for_axes(cls, axes: GridAxes, speed_rad_s: float, rotation_rad_s: float) -> TripModel:
+        """The model on a grid's (evenly spaced) axes, at the given speeds [rad/s]
+        (:class:`~cuffguard.control.predictive_config.PredictiveConfig`'s)."""
         steps = tuple(float(np.mean(np.diff(a))) for a in (axes.axial_rot, axes.shoulder_elv, axes.plane_elv))
         return cls(steps, speed_rad_s, rotation_rad_s)  # type: ignore[arg-type]
 
@@ -78,8 +79,7 @@ def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], ce
 
 def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowances: list[float],
                start: tuple[int, int, int], model: TripModel, slack: float,
-               min_cells: int = 1, labelled: tuple[NDArray[np.int32], int] | None = None
-               ) -> tuple[NDArray[np.bool_], float]:
+               min_cells: int = 1, labelled: Labelling | None = None) -> tuple[NDArray[np.bool_], float]:
     """The regions of ``mask`` (per layer, in-plane connected, ≥ ``min_cells`` cells) that the player can
     reach cheaply, and their price. A region's price is its cheapest cell's excess: the most any
     group's trip gain exceeds its allowance [-]; each region is priced by its :data:`NEAREST_PER_REGION`
