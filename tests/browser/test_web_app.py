@@ -230,7 +230,7 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         # The trail ends on this page: Patients › the patient › this session.
         crumbs = page.locator("p.crumbs")
         crumbs.get_by_role("link", name=PATIENT["code"]).wait_for()
-        assert crumbs.locator("[aria-current=page]").inner_text() == f"Session {session_id}"
+        assert crumbs.locator("[aria-current=page]").inner_text() == f"Session #{session_id}"
 
         # Live view: the patient link, Start, the 3D view on request (software WebGL costs a core).
         assert page.locator("iframe").count() == 0

@@ -17,7 +17,7 @@ export function SessionPage({ id }: { id: number }) {
       <p class="crumbs">
         <Link href="/patients">Patients</Link> ›{" "}
         {session && <><Link href={`/patients/${session.patient_id}`}>{patient?.code ?? `Patient ${session.patient_id}`}</Link> ›{" "}</>}
-        <span aria-current="page">Session {id}</span>
+        <span aria-current="page">Session #{id}</span>
       </p>
       <Problem error={s.error} />
       {session && !ENDED.has(session.state) && <LiveView session={session} patient={patient} onEnded={s.reload} />}
