@@ -38,6 +38,7 @@ class StrengthTestRunner:
         self.test = StrengthTest(camera_config(patient, _UNUSED_TMAX_NM, held_kg=held_kg), rules or HoldRules())
         self.created_at = time.time()
         self.calibration_id: int | None = None
+        self._stored = False
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._t0_ns: int | None = None
@@ -69,13 +70,15 @@ class StrengthTestRunner:
                         self.test.check_lost(self._last[0] + time.monotonic() - self._last[1])
                     if self._stop.is_set() and not self.finished:
                         self.test.stop()
+                    self._store_once()
         except Exception as exc:  # a broken frame must not leave a test running for ever
             log.exception("strength test %s failed", self.id)
             with self._lock:
                 self.test.phase, self.test.reason = "refused", f"error: {type(exc).__name__}: {exc}"
         finally:
             self._sub.close()
-            self._store()
+            with self._lock:
+                self._store_once()
 
     def _frame(self, msg: Skeleton) -> None:
         if self._t0_ns is None:
@@ -85,7 +88,15 @@ class StrengthTestRunner:
             return
         with self._lock:
             self.test.step(skeleton_joints(msg), t)
+            self._store_once()
         self._last = (t, time.monotonic())
+
+    def _store_once(self) -> None:
+        """Store the result as soon as the test has ended, once; called with the lock held, so that
+        :meth:`to_api` never shows a finished test without its calibration."""
+        if self.finished and not self._stored:
+            self._stored = True
+            self._store()
 
     def _store(self) -> None:
         result = self.test.result
