@@ -301,7 +301,8 @@ def test_pause_holds_the_robot_compliantly_and_resume_continues(clinic, kuka) ->
     # (measured 0.29 s at load average 20 on 2 cores), so the bound here leaves room for that.
     assert hold[0] * 1e-9 - paused_at <= 0.25 + HOLD_SLACK_S, "compliant hold soon after the pause"
     assert clinic.api("POST", f"/sessions/{sid}/resume").json()["state"] == "running"
-    wait_for(lambda: _robot_modes(clinic.zenoh, kuka, 0.3)[-1][1] == "impedance", timeout_s=10, what="impedance")
+    # Generous, as test_partition's: the session's first frames wait on its grid on a loaded machine.
+    wait_for(lambda: _robot_modes(clinic.zenoh, kuka, 0.3)[-1][1] == "impedance", timeout_s=60, what="impedance")
     assert clinic.api("POST", f"/sessions/{sid}/stop").json()["state"] == "stopped"
     assert clinic.api("POST", f"/sessions/{sid}/resume").status_code == 409
 
@@ -429,7 +430,8 @@ def test_server_killed_mid_session_shows_interrupted_and_keeps_its_samples(clini
 def test_robot_watchdog_holds_when_the_server_dies(clinic, kuka) -> None:
     sid = clinic.session("robot", kuka, targets=LARGE)
     assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
-    wait_for(lambda: _robot_modes(clinic.zenoh, kuka, 0.3)[-1][1] == "impedance", timeout_s=10, what="impedance")
+    # Generous, as test_partition's: the session's first frames wait on its grid on a loaded machine.
+    wait_for(lambda: _robot_modes(clinic.zenoh, kuka, 0.3)[-1][1] == "impedance", timeout_s=60, what="impedance")
     clinic.proc.send_signal(signal.SIGKILL)
     clinic.proc.wait()
     clinic.start_server()
