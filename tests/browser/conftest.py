@@ -4,6 +4,7 @@ a real server with a real ``kuka-sim --patient input`` device for the web-app te
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -99,15 +100,31 @@ def web_server(tmp_path_factory) -> Iterator[WebServer]:
 
 
 class ConsoleLog:
-    """Console errors and uncaught exceptions of every page it watches (the app must log none)."""
+    """Console errors and uncaught exceptions of every page it watches (the app must log none).
 
-    def __init__(self) -> None:
+    The browser itself logs every refused request as an error, even one the page handles. ``refusals``
+    names the ones a test provokes on purpose or retries on purpose, as (HTTP status, URL regex): those
+    go to ``refused`` instead of ``errors``, with their URL, so a test can still assert on them.
+    """
+
+    def __init__(self, refusals: tuple[tuple[int, str], ...] = ()) -> None:
         self.errors: list[str] = []
+        self.refused: list[str] = []
+        self._refusals = [(f"status of {code} ", re.compile(url)) for code, url in refusals]
 
     def watch(self, page, name: str = "page"):
-        page.on("console", lambda m: self.errors.append(f"{name}: {m.text}") if m.type == "error" else None)
+        page.on("console", lambda m: self._console(name, m))
         page.on("pageerror", lambda e: self.errors.append(f"{name}: uncaught {e}"))
         return page
+
+    def _console(self, name: str, message) -> None:
+        if message.type != "error":
+            return
+        url = (message.location or {}).get("url", "")
+        text = f"{name}: {message.text} ({url})"
+        expected = message.text.startswith("Failed to load resource") and any(
+            code in message.text and pattern.search(url) for code, pattern in self._refusals)
+        (self.refused if expected else self.errors).append(text)
 
 
 def shot(page, name: str, full_page: bool = False) -> Path:

@@ -179,8 +179,14 @@ def test_a_robot_without_a_reported_set_up_is_flagged_on_the_devices_page_and_in
     assert not log.errors, log.errors
 
 
+# Session controls the helpers above press again when refused on a loaded machine: Start while the
+# models load or the device is not yet online, Resume while the device is still stale after a stutter,
+# any control that "did not answer in time". The page shows these; any other refusal fails the test.
+RETRIED_CONTROLS = ((409, r"/api/v1/sessions/\d+/(start|pause|resume|stop)$"),)
+
+
 def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_server: WebServer) -> None:
-    log = ConsoleLog()
+    log = ConsoleLog(refusals=RETRIED_CONTROLS)
     clinician = chromium.new_context(viewport=DESKTOP, accept_downloads=True)
     patient = chromium.new_context(viewport=TABLET)
     try:

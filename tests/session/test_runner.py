@@ -74,10 +74,13 @@ def test_pause_freezes_the_game_and_only_resume_continues(db, grid, params) -> N
         runner.submit({"type": "pointer", "xy": [0.4, 1.3]})
         wait_for(lambda: runner.latest_frame()["seq"] > 0, what="frames go on")
         assert runner.latest_frame()["t_s"] == t_paused and runner.latest_frame()["state"] == "paused"
-        assert runner.request("pause") == "session is paused"
+        assert runner.request("pause") is None, "pausing a paused session is a no-op, not an error"
+        assert runner.request("resume") is None
         assert runner.request("resume") is None
         wait_for(lambda: runner.latest_frame()["t_s"] > t_paused + 0.2, timeout_s=20, what="time moves again")
-        assert [e["kind"] for e in runner.events_since(n - 1)[0]][:2] == ["pause", "resume"]
+        kinds = [e["kind"] for e in runner.events_since(n - 1)[0]]
+        assert kinds[:2] == ["pause", "resume"]
+        assert kinds.count("pause") == kinds.count("resume") == 1, "the repeated requests recorded nothing"
     finally:
         assert runner.request("stop") is None
         runner.thread.join(5)

@@ -254,11 +254,17 @@ class SessionRunner:
             done.set()
 
     def _command(self, action: str) -> str | None:
+        # Pause and resume ask for a state, so asking for the one the session is in succeeds and changes
+        # nothing: a clinician's Pause that crosses the safety's own pause (device lost) is not an error.
         if action == "pause":
+            if self.state == "paused":
+                return None
             if self.state != "running":
                 return f"session is {self.state}"
             self._set_state("paused", "pause", {"by": "clinician"})
         elif action == "resume":
+            if self.state == "running":
+                return None
             if self.state != "paused":
                 return f"session is {self.state}"
             if not self._device_ok():
