@@ -226,3 +226,32 @@ def test_finish_last_is_resolved_or_rejected_by_the_balancer() -> None:
     assert PredictiveBalancer(grid, params, TARGETS, PredictiveConfig(finish_last=None))._last is None
     with pytest.raises(ValueError, match="finish_last"):
         PredictiveBalancer(grid, params, TARGETS, PredictiveConfig(finish_last="deltoid"))
+
+
+def test_pre_positioning_keeps_the_final_approach_next_to_a_rest_region() -> None:
+    # One layer, 3 × 12 poses. Columns 0–9 load both groups at the ratio of their needs (the ratio
+    # band); columns 10–11 rest the infraspinatus while the supraspinatus still loads. The
+    # infraspinatus is 0.01 short, the supraspinatus 0.1: once it is done it must rest while the other
+    # catches up, so its last approach is offered only within two cells of its rest region.
+    g_i = np.full((1, 3, 12), 0.001)
+    g_s = np.full((1, 3, 12), 0.01)
+    g_i[0, :, 10:] = -0.001
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    levels = {"infraspinatus": 0.19, "supraspinatus": 0.1}
+    valid = np.ones(g_i.shape, dtype=bool)
+    plain = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, pre_position=0.0)
+    out = predictive_balance(rates, levels, TARGETS, valid, plain, sample_time_s=0.0)
+    assert out.mode == "ratio" and out.allowed[0, 0].tolist() == [True] * 10 + [False] * 2
+    pre = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, pre_position=0.02, pre_cells=2)
+    out = predictive_balance(rates, levels, TARGETS, valid, pre, sample_time_s=0.0)
+    assert out.mode == "ratio" and out.allowed[0].tolist() == [[False] * 8 + [True] * 2 + [False] * 2] * 3
+    # Further from its target (0.03 > 0.02) the whole band is offered again.
+    early = {"infraspinatus": 0.17, "supraspinatus": 0.0}  # needs 0.03 and 0.2: the same ratio
+    g_s_early = np.where(g_i > 0, 0.001 * 0.2 / 0.03, 0.01)
+    out = predictive_balance({"infraspinatus": g_i, "supraspinatus": g_s_early}, early, TARGETS, valid, pre,
+                             sample_time_s=0.0)
+    assert out.mode == "ratio" and out.allowed[0, 0].tolist() == [True] * 10 + [False] * 2
+    # Nothing next to a rest region to keep (fewer than min_cells there): the band is not restricted.
+    few = PredictiveConfig(largest_region=False, min_cells=7, ratio_min_cells=1, pre_position=0.02, pre_cells=2)
+    out = predictive_balance(rates, levels, TARGETS, valid, few, sample_time_s=0.0)
+    assert out.allowed[0, 0, :10].all()

@@ -7,9 +7,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from cuffguard.control.balancer import BalancerConfig, BalancerOutput, finish, normalise
 from cuffguard.control.predictive_config import PredictiveConfig
@@ -27,7 +29,8 @@ class Frame:
     """One update's inputs: ``n`` the group being caught up (it needs more, or finishes first by rule 7),
     ``m`` the other; needs ``z`` [-]; nominal ``g_*`` and pessimistic ``p_*`` rates [1/s] on the grid;
     ``overshoot`` the predicted overshoot per pose (None once m is done); ``slow_both`` the poses where
-    neither group gains more than its need + margin within ``guard_s``; ``anchor`` the player's grid index."""
+    neither group gains more than its need + margin within ``guard_s``; ``anchor`` the player's grid index;
+    ``pre_position`` whether rule 8 applies (m is within ``config.pre_position`` of its target)."""
 
     n: str
     m: str
@@ -44,11 +47,17 @@ class Frame:
     anchor: tuple[int, int, int] | None
     trips: TripModel | None
     config: PredictiveConfig
+    pre_position: bool = False
 
     @property
     def ratio(self) -> float:
         """n's need over m's (inf once m is done): the ratio the boards report."""
         return self.z[self.n] / self.z[self.m] if self.z[self.m] > 0 else float("inf")
+
+    @cached_property
+    def near_rest(self) -> Mask | None:
+        """Rule 8's poses (:func:`near_rest`), computed once and only when a ratio band asks (≈ 1 ms)."""
+        return near_rest(self.g_n, self.p_m, self.valid, self.config) if self.pre_position else None
 
     @property
     def base(self) -> BalancerConfig:
@@ -59,6 +68,15 @@ def playable(out: BalancerOutput, config: PredictiveConfig, cells: int | None = 
     """A board the player can actually stay in: some layer keeps ≥ ``min_cells`` connected cells
     (a one-cell region is a needle the player only crosses, and in black the game goes wrong)."""
     return int(out.allowed.sum(axis=(1, 2)).max()) >= (config.min_cells if cells is None else cells)
+
+
+def near_rest(g_n: Array, p_m: Array, valid: Mask, config: PredictiveConfig) -> Mask:
+    """Rule 8: the poses within ``config.pre_cells`` grid steps (in every axis, layers included) of one
+    where m rests robustly (pessimistic rate × ``guard_s`` ≤ ``margin``) while n still loads — where
+    the player should be when m crosses its target, so that the trip to rest is short. A box
+    maximum filter: the same as ``pre_cells`` 26-connected dilations, in one separable pass."""
+    rest = valid & (g_n > 0) & (p_m * config.guard_s <= config.margin)
+    return ndimage.maximum_filter(rest, size=2 * config.pre_cells + 1, mode="constant", cval=False)
 
 
 def slow(rate: Array, need: float, margin: float, seconds: float) -> Mask:
@@ -95,6 +113,8 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
                                                   & slow(f.p_m, z[f.m], margin, cfg.guard_s))
     if not band.any():
         return None
+    if f.near_rest is not None and np.count_nonzero(band & f.near_rest) >= cfg.min_cells:
+        band &= f.near_rest  # rule 8: m's last approach next to where it will rest
     values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
     for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), band, reach):
         out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode="ratio",
@@ -167,4 +187,4 @@ def fallback(f: Frame) -> BalancerOutput:
                   game_over=False)
 
 
-__all__ = ["Frame", "fallback", "playable", "search", "slow"]
+__all__ = ["Frame", "fallback", "near_rest", "playable", "search", "slow"]

@@ -63,6 +63,16 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    supraspinatus overshoot (−0.01 … −0.02) fell to −0.003 … 0.000; applied also to equal targets it made
    the 0.20:0.20 case overshoot +0.008 instead, hence the target condition.
 
+8. **Pre-positioning** (``pre_position``, ``pre_cells``). Traced games (issue 12, 2026-12-17: every
+   fatigue sample classified by whether the player stood on an offered pose and, if not, why) showed
+   that most of what a group gains *above* its target is gained after it crosses: the board turns to
+   a rest board (``rest_other``) and the player, who was loading that group somewhere else, travels
+   to the rest region over unchecked poses (reaction time, then a trip of up to 3 s). So once m, the
+   group that needs less, is within ``pre_position`` of its target, the ratio band keeps only poses
+   within ``pre_cells`` grid steps of a pose where m rests robustly while n still loads
+   (:func:`~cuffguard.control.board_search.near_rest`), when at least ``min_cells`` of them are in
+   the band; m then crosses next to where it will rest.
+
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.
 """
@@ -134,9 +144,10 @@ def predictive_balance(
     # Poses where neither group would gain more than its need (+ margin) while the player stays guard_s
     # there: the exit guard at the unwidened margin, and the cells safe trips may cross.
     slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
+    pre = config.pre_position > 0 and 0 < z[m] <= config.pre_position
     frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
                   predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
-                  slow_both, levels, sample_time_s, anchor, trips, config)
+                  slow_both, levels, sample_time_s, anchor, trips, config, pre)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)

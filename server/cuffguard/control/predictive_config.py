@@ -22,7 +22,9 @@ class PredictiveConfig:
     item 5; ``priced_trips`` and ``waypoints`` item 6 (``trip_speed_rad_s`` in the board plane and
     ``trip_rotation_rad_s`` in axial rotation: how fast the player is assumed to travel, the laptop
     dot's limits); ``finish_last`` item 7: None (off), a group name, or ``"auto"`` (the group that
-    loads fastest where it loads), with ``finish_last_within`` [-] the need below which it applies."""
+    loads fastest where it loads), with ``finish_last_within`` [-] the need below which it applies;
+    ``pre_position`` [-] (0: off) and ``pre_cells`` [grid steps] item 8: from which need on the group that
+    needs less finishes next to where it will rest, and how near."""
 
     tolerance: float = 0.15
     guard_s: float = 3.0
@@ -47,12 +49,15 @@ class PredictiveConfig:
     finish_last_within: float = 0.02
     trip_speed_rad_s: float = 0.6
     trip_rotation_rad_s: float = 0.8
+    pre_position: float = 0.04
+    pre_cells: int = 3
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
                 and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
                 and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1] and self.finish_last_within >= 0
-                and self.trip_speed_rad_s > 0 and self.trip_rotation_rad_s > 0):
+                and self.trip_speed_rad_s > 0 and self.trip_rotation_rad_s > 0
+                and self.pre_position >= 0 and self.pre_cells >= 1):
             raise ValueError(f"invalid PredictiveConfig {self}")
 
 
