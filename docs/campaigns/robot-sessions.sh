@@ -7,7 +7,8 @@ set -u
 cd "$(dirname "$0")/../.."
 CG=.venv/bin/cuffguard; PY=.venv/bin/python
 tmp=$(mktemp -d); pids=""
-trap 'for p in $pids; do kill $p 2>/dev/null; done; sleep 1; for p in $pids; do kill -9 $p 2>/dev/null; done; rm -rf $tmp' EXIT
+# KEEP_LOGS=DIR keeps the server's, the adapter's and the bots' logs and the session database there.
+trap 'for p in $pids; do kill $p 2>/dev/null; done; sleep 1; for p in $pids; do kill -9 $p 2>/dev/null; done; [ -n "${KEEP_LOGS:-}" ] && mkdir -p "$KEEP_LOGS" && cp -r $tmp/. "$KEEP_LOGS"/; rm -rf $tmp' EXIT
 db=$tmp/live.db; ZP=17637; HP=18637
 printf 'correct-horse-battery\n' | $CG users create c@clinic.test --role clinician --password-stdin --db $db >/dev/null 2>&1
 $CG server --port $HP --listen tcp/127.0.0.1:$ZP --db $db >$tmp/server.log 2>&1 & pids="$pids $!"
