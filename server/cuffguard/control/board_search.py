@@ -29,8 +29,7 @@ class Frame:
     """One update's inputs: ``n`` the group being caught up (it needs more, or finishes first by rule 7),
     ``m`` the other; needs ``z`` [-]; nominal ``g_*`` and pessimistic ``p_*`` rates [1/s] on the grid;
     ``overshoot`` the predicted overshoot per pose (None once m is done); ``slow_both`` the poses where
-    neither group gains more than its need + margin within ``guard_s``; ``anchor`` the player's grid index;
-    ``pre_position`` whether rule 8 applies (m is within ``config.pre_position`` of its target)."""
+    neither group gains more than its need + margin within ``guard_s``; ``anchor`` the player's grid index."""
 
     n: str
     m: str
@@ -47,7 +46,6 @@ class Frame:
     anchor: tuple[int, int, int] | None
     trips: TripModel | None
     config: PredictiveConfig
-    pre_position: bool = False
 
     @property
     def ratio(self) -> float:
@@ -56,8 +54,11 @@ class Frame:
 
     @cached_property
     def near_rest(self) -> Mask | None:
-        """Rule 8's poses (:func:`near_rest`), computed once and only when a ratio band asks (≈ 1 ms)."""
-        return near_rest(self.g_n, self.p_m, self.valid, self.config) if self.pre_position else None
+        """Rule 8's poses (:func:`near_rest`) while m is within ``config.pre_position`` of its target, else
+        None; computed once and only when a ratio band asks (≈ 1 ms)."""
+        if not 0 < self.z[self.m] <= self.config.pre_position:
+            return None
+        return near_rest(self.g_n, self.p_m, self.valid, self.config)
 
     @property
     def base(self) -> BalancerConfig:
@@ -75,13 +76,14 @@ def near_rest(g_n: Array, p_m: Array, valid: Mask, config: PredictiveConfig) -> 
     where m rests robustly (pessimistic rate × ``guard_s`` ≤ ``margin``) while n still loads — where
     the player should be when m crosses its target, so that the trip to rest is short. A box
     maximum filter: the same as ``pre_cells`` 26-connected dilations, in one separable pass."""
-    rest = valid & (g_n > 0) & (p_m * config.guard_s <= config.margin)
+    rest = valid & (g_n > 0) & slow(p_m, 0.0, config.margin, config.guard_s)
     return ndimage.maximum_filter(rest, size=2 * config.pre_cells + 1, mode="constant", cval=False)
 
 
 def slow(rate: Array, need: float, margin: float, seconds: float) -> Mask:
     """Poses where a group gains at most its remaining need (≥ 0) plus ``margin`` within ``seconds`` [s]
-    at ``rate`` [1/s]: the guard's test, shared by the exit guard, the catch-up guard and safe trips."""
+    at ``rate`` [1/s]: the guard's test, shared by the exit guard, the catch-up guard and safe trips;
+    with ``need`` 0 it is the robust rest test (rules 2 and 8)."""
     return rate * seconds <= max(need, 0.0) + margin
 
 
@@ -133,7 +135,7 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
     # The resting group's margin widens only in the second half of the widening: letting it fatigue
     # "a little" while the player crosses black areas is what overshoots at the end.
     rest_margin = cfg.margin * cfg.widen_factor ** max(0, widened - cfg.max_widen // 2)
-    rest = f.valid & (f.g_n > 0) & (f.p_m * cfg.guard_s <= rest_margin) & n_guard
+    rest = f.valid & (f.g_n > 0) & slow(f.p_m, 0.0, rest_margin, cfg.guard_s) & n_guard
     if not rest.any():
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"

@@ -144,10 +144,9 @@ def predictive_balance(
     # Poses where neither group would gain more than its need (+ margin) while the player stays guard_s
     # there: the exit guard at the unwidened margin, and the cells safe trips may cross.
     slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
-    pre = config.pre_position > 0 and 0 < z[m] <= config.pre_position
     frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
                   predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
-                  slow_both, levels, sample_time_s, anchor, trips, config, pre)
+                  slow_both, levels, sample_time_s, anchor, trips, config)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)
