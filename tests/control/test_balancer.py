@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from cuffguard.control.balancer import BalancerConfig, needed_fatigue, thesis_balance
+from cuffguard.control.balancer import BalancerConfig, needed_fatigue, normalise, thesis_balance
 
 NO_REGION = BalancerConfig(threshold=0.1, largest_region=False)
 
@@ -137,3 +139,20 @@ def test_scaled_force_grid_is_the_thesis_literal_grid() -> None:
     assert np.array_equal(fresh.allowed, tired.allowed)  # same need ratio, same board: no fatigue rescaling
     with pytest.raises(ValueError):
         BalancerConfig(grid="forces")
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.sampled_from([-np.inf, np.inf, np.nan, -3.0, 0.0, 0.5, 2.0, 7.0]), min_size=1, max_size=12),
+       st.integers(0, 2**12 - 1))
+def test_intensity_stays_in_unit_range_when_some_values_are_not_finite(values: list[float], keep: int) -> None:
+    # A waypoint board offers safe cells outside the ratio band, whose value (from an infinite predicted
+    # overshoot) is -inf; the intensity must stay a number there (it was NaN: the player model and the
+    # browser read it).
+    v = np.array(values)
+    allowed = np.array([bool(keep >> i & 1) for i in range(len(v))])
+    out = normalise(v, allowed)
+    assert np.all(np.isfinite(out)) and np.all((out >= 0) & (out <= 1)) and np.all(out[~allowed] == 0)
+    finite = allowed & np.isfinite(v)
+    if finite.sum() >= 2 and np.ptp(v[finite]) > 0:
+        assert out[finite][np.argmax(v[finite])] == 1.0 and out[finite][np.argmin(v[finite])] == 0.0
+    assert np.all(out[allowed & (v == np.inf)] == 1.0) and np.all(out[allowed & (v == -np.inf)] == 0.0)

@@ -255,3 +255,23 @@ def test_pre_positioning_keeps_the_final_approach_next_to_a_rest_region() -> Non
     few = PredictiveConfig(largest_region=False, min_cells=7, ratio_min_cells=1, pre_position=0.02, pre_cells=2)
     out = predictive_balance(rates, levels, TARGETS, valid, few, sample_time_s=0.0)
     assert out.allowed[0, 0, :10].all()
+
+
+def test_finish_guard_keeps_the_last_group_off_fast_poses_as_it_crosses() -> None:
+    # The supraspinatus is done and rests (all poses); the infraspinatus needs 0.004. Its crossing ends
+    # the game, but only at the next fatigue sample after the player has reacted: at 0.02/s it would
+    # gain 0.02 in the 1 s finish guard (overshoot up to 0.016), at 0.002/s 0.002.
+    g_i = _one_layer([0.02, 0.002, 0.02])
+    g_s = _one_layer([-0.001, -0.001, -0.001])
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    levels = {"infraspinatus": 0.196, "supraspinatus": 0.2}
+    valid = np.ones(g_i.shape, dtype=bool)
+    one_sample = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, finish_guard_s=0.0)
+    out = predictive_balance(rates, levels, TARGETS, valid, one_sample, sample_time_s=0.1)
+    assert out.mode == "rest_other" and out.allowed[0, 0].tolist() == [True, True, True]
+    guarded = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, finish_guard_s=1.0)
+    out = predictive_balance(rates, levels, TARGETS, valid, guarded, sample_time_s=0.1)
+    assert out.mode == "rest_other" and out.allowed[0, 0].tolist() == [False, True, False]
+    assert PredictiveConfig().finish_guard_s == 1.0
+    with pytest.raises(ValueError):
+        PredictiveConfig(finish_guard_s=-1.0)

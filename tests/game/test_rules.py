@@ -74,6 +74,34 @@ def test_bonus_spawns_only_on_allowed_cells_possibly_in_another_layer() -> None:
     assert not spawn(_all(False), np.random.default_rng(0)).active
 
 
+def test_bonus_spawns_only_where_the_player_can_get_over_allowed_cells() -> None:
+    allowed = _all(False)
+    allowed[0, 1:3, 1:3] = True  # the player's region (layer 0)
+    allowed[1, 2, 2] = True  # one layer on, touching it: reachable without leaving the allowed area
+    allowed[2, 8:10, 8:10] = True  # far off in layer 2: allowed, but only across bad cells
+    reachable = {(0, r, c) for r in (1, 2) for c in (1, 2)} | {(1, 2, 2)}
+    far = {(2, r, c) for r in (8, 9) for c in (8, 9)}
+
+    def spawned(cfg: BonusConfig, row: int, col: int) -> set[tuple[int, int, int]]:
+        out = set()
+        for seed in range(60):
+            b, event = step_bonus(Bonus(), allowed, BOARD, 0, BOARD.position_of_cell(row, col), 0.1, cfg,
+                                  np.random.default_rng(seed))
+            if b.active:
+                assert event == "spawned"
+                out.add((b.layer, b.row, b.col))
+        return out
+
+    assert spawned(BonusConfig(), 1, 1) == reachable
+    assert spawned(BonusConfig(), 5, 5) == set()  # the player is off the allowed area: it waits
+    waiting, event = step_bonus(Bonus(), allowed, BOARD, 0, BOARD.position_of_cell(5, 5), 0.1, BonusConfig(),
+                                np.random.default_rng(0))
+    assert event is None and not waiting.active and waiting.wait_s == 0.0  # and spawns once they are back
+    assert spawned(BonusConfig(spawn_within="anywhere"), 5, 5) == reachable | far  # the thesis's rule
+    with pytest.raises(ValueError, match="spawn_within"):
+        BonusConfig(spawn_within="nearby")
+
+
 def test_bonus_vanishes_when_its_area_turns_bad_and_is_collected_in_its_layer_only() -> None:
     cfg = BonusConfig(points=100.0, radius_rad=0.1, respawn_s=2.0)
     rng = np.random.default_rng(0)

@@ -109,14 +109,16 @@ def _true_forces():
 
 
 def _one(task: tuple) -> dict:
+    from cuffguard.game.bonus import BonusConfig
     from cuffguard.game.campaign import CampaignConfig, run_campaign
     from cuffguard.game.rules import GameConfig
 
     case, version, balancer, seed, max_duration, safety_stop = task
     forces, stats = _true_forces()
-    game = GameConfig(version=version, max_duration_s=max_duration)
-    if not safety_stop:
-        game = GameConfig(version=version, max_duration_s=max_duration, safety_margin=math.inf)
+    # The thesis's balancers play with the thesis's bonus rule (anywhere allowed), so they stay literal.
+    bonus = BonusConfig(spawn_within="anywhere") if balancer.startswith("thesis") else BonusConfig()
+    game = GameConfig(version=version, max_duration_s=max_duration, bonus=bonus,
+                      safety_margin=math.inf if not safety_stop else GameConfig().safety_margin)
     from cuffguard.control.balancer import BalancerConfig
 
     literal = balancer == "thesis-scaled"

@@ -100,11 +100,20 @@ def rate_scale(rates: NDArray[np.float64], valid: NDArray[np.bool_]) -> float:
 
 
 def normalise(values: NDArray[np.float64], allowed: NDArray[np.bool_]) -> NDArray[np.float64]:
-    """Map ``values`` on ``allowed`` linearly onto [0, 1] (1 = lightest); 0 elsewhere."""
+    """Map ``values`` on ``allowed`` linearly onto [0, 1] (1 = lightest); 0 elsewhere. Allowed cells whose
+    value is not finite (a waypoint board offers safe cells outside the ratio band, where the predicted
+    overshoot is infinite) get 0, or 1 for +inf; the finite ones span [0, 1] alone."""
     out = np.zeros(values.shape)
     if not allowed.any():
         return out
     sel = values[allowed]
+    finite = np.isfinite(sel)
+    if not finite.all():
+        scaled = np.where(sel == np.inf, 1.0, 0.0)
+        if finite.any():
+            scaled[finite] = normalise(sel[finite], np.ones(int(finite.sum()), dtype=bool))
+        out[allowed] = scaled
+        return out
     lo, hi = float(sel.min()), float(sel.max())
     out[allowed] = (sel - lo) / (hi - lo) if hi > lo else 1.0
     return out

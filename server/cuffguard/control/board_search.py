@@ -129,9 +129,11 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
 
 def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> BalancerOutput | None:
     """Rule 2: m is done, or no pose brings both in together: m rests (robustly) while n progresses;
-    n must not cross too fast either unless m is done (then n's crossing ends the game at once)."""
+    n must not cross too fast either: within ``guard_s`` while m still needs, within the finish guard
+    (rule 9: the player's reaction, at least one fatigue sample) once m is done and n's crossing ends the game."""
     cfg, z = f.config, f.z
-    n_guard = slow(f.p_n, z[f.n], margin, f.sample_time_s if z[f.m] <= 0 else cfg.guard_s)
+    n_guard = slow(f.p_n, z[f.n], margin,
+                   max(f.sample_time_s, cfg.finish_guard_s) if z[f.m] <= 0 else cfg.guard_s)
     # The resting group's margin widens only in the second half of the widening: letting it fatigue
     # "a little" while the player crosses black areas is what overshoots at the end.
     rest_margin = cfg.margin * cfg.widen_factor ** max(0, widened - cfg.max_widen // 2)

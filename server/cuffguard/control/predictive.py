@@ -73,6 +73,13 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    (:func:`~cuffguard.control.board_search.near_rest`), when at least ``min_cells`` of them are in
    the band; m then crosses next to where it will rest.
 
+9. **Finish guard** (``finish_guard_s``). Once m is done, n's crossing ends the game, but only at the
+   fatigue sample after it, and the player reacts to a board change only after about 0.6 s
+   (:class:`cuffguard.game.players.PlayerConfig`: reaction plus decision). The rest board therefore
+   keeps only poses where n gains at most its need + margin within ``finish_guard_s`` (it was one
+   sample, 1/3 s): traced games (0.45:0.20) crossed on a pose loading n at 0.03/s and overshot by one
+   sample's 0.009.
+
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.
 """
