@@ -287,6 +287,26 @@ def _event_wall_t(db: Path, session_id: int, kind: str) -> float:
     return row[0]
 
 
+#: Refusals a clinician answers by pressing Resume again: on a loaded machine the held robot's samples
+#: can arrive late (the server refuses to resume a device it cannot see), or the loop answers late.
+TRANSIENT_RESUME_REFUSALS = ("the device is offline", "the session did not answer in time")
+
+
+def _resume_when_ready(clinic, sid: int) -> dict:
+    """Resume, pressed again while the refusal is a transient one (for up to 30 s); any other refusal fails
+    at once, with the server's reason."""
+    deadline = time.monotonic() + 30.0
+    while True:
+        r = clinic.api("POST", f"/sessions/{sid}/resume")
+        if r.status_code == 200:
+            return r.json()
+        if r.status_code != 409 or r.json().get("detail") not in TRANSIENT_RESUME_REFUSALS:
+            raise AssertionError(f"resume refused: {r.status_code} {r.text}")
+        if time.monotonic() > deadline:
+            raise AssertionError(f"resume still refused after 30 s: {r.text}")
+        time.sleep(0.1)
+
+
 def test_pause_holds_the_robot_compliantly_and_resume_continues(clinic, kuka) -> None:
     sid = clinic.session("robot", kuka, targets=LARGE)
     assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
@@ -300,7 +320,7 @@ def test_pause_holds_the_robot_compliantly_and_resume_continues(clinic, kuka) ->
     # The robot's 200 ms watchdog plus its own state period; a loaded machine adds its scheduling delay
     # (measured 0.29 s at load average 20 on 2 cores), so the bound here leaves room for that.
     assert hold[0] * 1e-9 - paused_at <= 0.25 + HOLD_SLACK_S, "compliant hold soon after the pause"
-    assert clinic.api("POST", f"/sessions/{sid}/resume").json()["state"] == "running"
+    assert _resume_when_ready(clinic, sid)["state"] == "running"
     # Generous, as test_partition's: the session's first frames wait on its grid on a loaded machine.
     wait_for(lambda: _robot_modes(clinic.zenoh, kuka, 0.3)[-1][1] == "impedance", timeout_s=60, what="impedance")
     assert clinic.api("POST", f"/sessions/{sid}/stop").json()["state"] == "stopped"
