@@ -65,6 +65,28 @@ def test_enemy_hit_costs_points_in_game() -> None:
     assert s.hits == 1 and s.score == pytest.approx(1.0 - 50.0)
 
 
+def test_enemy_holds_still_while_the_players_layer_offers_only_a_small_region() -> None:
+    rng = np.random.default_rng(0)
+    q = np.array([0.0, 1.0, 0.0])  # layer 1 of 3
+    small = _all(False)
+    small[1, 4:7, 4:9] = True  # 15 cells in the player's layer
+    small[0] = True  # plenty elsewhere: only the player's layer counts
+    s = new_game(BOARD, TARGETS, LOW)
+    start = s.enemy.xy.copy()
+    calm = GameConfig(enemy=EnemyConfig(calm_below_cells=16), bonus=BonusConfig(respawn_s=1e9))
+    held = step_game(s, q, _out(small), LOW, TARGETS, 0.5, BOARD, calm, rng)
+    assert np.array_equal(held.enemy.xy, start)
+    chasing = GameConfig(enemy=EnemyConfig(calm_below_cells=15), bonus=BonusConfig(respawn_s=1e9))
+    moved = step_game(s, q, _out(small), LOW, TARGETS, 0.5, BOARD, chasing, rng)
+    assert np.linalg.norm(moved.enemy.xy - start) == pytest.approx(0.5 * EnemyConfig().speed_rad_s)
+    thesis = GameConfig(enemy=EnemyConfig(calm_below_cells=0), bonus=BonusConfig(respawn_s=1e9))
+    assert not np.array_equal(step_game(s, q, _out(_all(False)), LOW, TARGETS, 0.5, BOARD, thesis, rng).enemy.xy,
+                              start)  # the thesis's enemy chases even over an empty board
+    assert EnemyConfig().calm_below_cells == 40
+    with pytest.raises(ValueError, match="calm_below_cells"):
+        EnemyConfig(calm_below_cells=-1)
+
+
 def test_bonus_spawns_only_on_allowed_cells_possibly_in_another_layer() -> None:
     allowed = _all(False)
     allowed[2, 3, 4] = True

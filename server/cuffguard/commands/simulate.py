@@ -111,13 +111,17 @@ def _true_forces():
 def _one(task: tuple) -> dict:
     from cuffguard.game.bonus import BonusConfig
     from cuffguard.game.campaign import CampaignConfig, run_campaign
+    from cuffguard.game.enemy import EnemyConfig
     from cuffguard.game.rules import GameConfig
 
     case, version, balancer, seed, max_duration, safety_stop = task
     forces, stats = _true_forces()
-    # The thesis's balancers play with the thesis's bonus rule (anywhere allowed), so they stay literal.
-    bonus = BonusConfig(spawn_within="anywhere") if balancer.startswith("thesis") else BonusConfig()
-    game = GameConfig(version=version, max_duration_s=max_duration, bonus=bonus,
+    # The thesis's balancers play with the thesis's bonus and enemy (a bonus anywhere allowed, an enemy
+    # that always chases), so they stay literal.
+    thesis = balancer.startswith("thesis")
+    game = GameConfig(version=version, max_duration_s=max_duration,
+                      bonus=BonusConfig(spawn_within="anywhere") if thesis else BonusConfig(),
+                      enemy=EnemyConfig(calm_below_cells=0) if thesis else EnemyConfig(),
                       safety_margin=math.inf if not safety_stop else GameConfig().safety_margin)
     from cuffguard.control.balancer import BalancerConfig
 

@@ -3,6 +3,13 @@
 It moves straight at the player's board position at ``speed`` [rad/s]; a hit (distance ≤ ``radius``)
 costs points and stuns it for ``cooldown_s`` so one contact counts once. It lives on the board plane
 (every layer), so rotating the arm does not escape it, only moving does.
+
+It holds still while the player's layer offers fewer than ``calm_below_cells`` allowed cells
+(:func:`cuffguard.game.rules.step_game` decides; 0 is the thesis's enemy, which always chases). The
+thesis's enemy "encourages the player to move their arm"; when the fatigue balancer has narrowed the
+board to a small region near the end of a game, a chase drives the player out of it across poses
+nobody checked. Simulated campaigns (issue 12, docs/validation.md): with a 40-cell threshold the RMS
+overshoot over 640 games (16 seeds) fell from 0.0055 to 0.0050, most in 0.20:0.45 and 0.80:0.15.
 """
 
 from __future__ import annotations
@@ -19,6 +26,11 @@ class EnemyConfig:
     radius_rad: float = 0.08
     cooldown_s: float = 2.0
     penalty: float = 50.0
+    calm_below_cells: int = 40
+
+    def __post_init__(self) -> None:
+        if self.calm_below_cells < 0:
+            raise ValueError(f"EnemyConfig.calm_below_cells must be >= 0, got {self.calm_below_cells!r}")
 
 
 @dataclass(frozen=True)

@@ -88,7 +88,9 @@ def step_game(state: GameState, q: ArrayLike, board_out: BalancerOutput, levels:
     xy = q[:2]
     good = bool(board_out.allowed[layer, row, col])
     score = state.score + (config.score_rate if good else -config.score_rate) * dt_s
-    enemy, hit = step_enemy(state.enemy, xy, dt_s, config.enemy)
+    # The enemy holds still while the player's layer offers only a small region (enemy.py's docstring).
+    calm = int(np.count_nonzero(board_out.allowed[layer])) < config.enemy.calm_below_cells
+    enemy, hit = step_enemy(state.enemy, xy, 0.0 if calm else dt_s, config.enemy)
     score -= config.enemy.penalty if hit else 0.0
     bonus, event = step_bonus(state.bonus, board_out.allowed, board, layer, xy, dt_s, config.bonus, rng)
     score += config.bonus.points if event == "collected" else 0.0
