@@ -107,15 +107,12 @@ def normalise(values: NDArray[np.float64], allowed: NDArray[np.bool_]) -> NDArra
     if not allowed.any():
         return out
     sel = values[allowed]
+    scaled = np.where(sel == np.inf, 1.0, 0.0)
     finite = np.isfinite(sel)
-    if not finite.all():
-        scaled = np.where(sel == np.inf, 1.0, 0.0)
-        if finite.any():
-            scaled[finite] = normalise(sel[finite], np.ones(int(finite.sum()), dtype=bool))
-        out[allowed] = scaled
-        return out
-    lo, hi = float(sel.min()), float(sel.max())
-    out[allowed] = (sel - lo) / (hi - lo) if hi > lo else 1.0
+    if finite.any():
+        lo, hi = float(sel[finite].min()), float(sel[finite].max())
+        scaled[finite] = (sel[finite] - lo) / (hi - lo) if hi > lo else 1.0
+    out[allowed] = scaled
     return out
 
 

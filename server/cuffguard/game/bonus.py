@@ -58,7 +58,9 @@ def spawn(allowed: NDArray[np.bool_], rng: np.random.Generator,
     through allowed cells (module docstring); inactive if there is none."""
     if start is not None:
         reach = reachable_from(allowed, start)
-        allowed = reach if reach is not None else np.zeros_like(allowed)
+        if reach is None:  # the player stands in black: nothing is reachable over allowed cells
+            return Bonus(active=False, wait_s=0.0)
+        allowed = reach
     cells = np.flatnonzero(allowed)
     if cells.size == 0:
         return Bonus(active=False, wait_s=0.0)
