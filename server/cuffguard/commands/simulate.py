@@ -44,7 +44,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--version", choices=("controller", "baseline", "both"), default="controller")
     p.add_argument("--balancer", choices=("thesis", "thesis-scaled", "predictive"), default="predictive",
                    help="thesis: Eq. 2-3 on fatigue-rate grids; thesis-scaled: the thesis's literal grid "
-                   "(scaled forces F/C, unscaled by current fatigue); predictive: ours (default)")
+                   "(scaled forces F/C, unscaled by current fatigue); both play the thesis's game (a bonus on any "
+                   "allowed cell, an enemy that always chases); predictive: ours, with our game rules (default)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     p.add_argument("--resolution-deg", type=float, default=5.0, help="balancer grid step")
