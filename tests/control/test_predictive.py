@@ -181,7 +181,8 @@ def test_finish_last_makes_the_other_group_finish_first_near_the_end() -> None:
     targets = {"infraspinatus": 0.45, "supraspinatus": 0.20}
     levels = {"infraspinatus": 0.445, "supraspinatus": 0.19}
     valid = np.ones(g_i.shape, dtype=bool)
-    plain = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, finish_last=None)
+    # Rule 7 on its own: rule 10 (sequential) would put the larger target first at every need.
+    plain = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, finish_last=None, sequential=False)
     out = predictive_balance(rates, levels, targets, valid, plain, sample_time_s=0.0)
     assert out.needs == "supraspinatus" and out.allowed[0, 0].tolist() == [False, True]
     out = predictive_balance(rates, levels, targets, valid, plain, sample_time_s=0.0, last="supraspinatus")
@@ -275,3 +276,66 @@ def test_finish_guard_keeps_the_last_group_off_fast_poses_as_it_crosses() -> Non
     assert PredictiveConfig().finish_guard_s == 1.0
     with pytest.raises(ValueError):
         PredictiveConfig(finish_guard_s=-1.0)
+
+
+def test_sequential_finish_catches_up_the_larger_target_first_whatever_the_needs() -> None:
+    # Pose 0 loads only the infraspinatus, pose 1 only the supraspinatus. Targets 0.80:0.15; the
+    # infraspinatus needs 0.05, the supraspinatus 0.12. By need the supraspinatus would be caught up
+    # now (and the infraspinatus again later: a trip between the two regions each time the needs
+    # cross); rule 10 keeps catching up the infraspinatus until it is done, then the other.
+    g_i, g_s = _one_layer([0.004, 0.0]), _one_layer([0.0, 0.004])
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    targets = {"infraspinatus": 0.80, "supraspinatus": 0.15}
+    levels = {"infraspinatus": 0.75, "supraspinatus": 0.03}
+    valid = np.ones(g_i.shape, dtype=bool)
+    by_need = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, sequential=False)
+    out = predictive_balance(rates, levels, targets, valid, by_need, sample_time_s=0.0)
+    assert out.needs == "supraspinatus" and out.allowed[0, 0].tolist() == [False, True]
+    seq = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, handover_cells=1)
+    assert seq.sequential
+    out = predictive_balance(rates, levels, targets, valid, seq, sample_time_s=0.0)
+    assert out.needs == "infraspinatus" and out.mode == "catch_up" and out.allowed[0, 0].tolist() == [True, False]
+    done = {"infraspinatus": 0.80, "supraspinatus": 0.03}
+    out = predictive_balance(rates, done, targets, valid, seq, sample_time_s=0.0)
+    assert out.needs == "supraspinatus" and out.mode == "rest_other" and out.allowed[0, 0].tolist() == [False, True]
+    # The larger target is the supraspinatus's: it goes first. Equal targets keep the order by need.
+    swapped = {"infraspinatus": 0.15, "supraspinatus": 0.80}
+    out = predictive_balance(rates, {"infraspinatus": 0.03, "supraspinatus": 0.75}, swapped, valid, seq,
+                             sample_time_s=0.0)
+    assert out.needs == "supraspinatus"
+    even = {"infraspinatus": 0.2, "supraspinatus": 0.2}
+    out = predictive_balance(rates, {"infraspinatus": 0.15, "supraspinatus": 0.1}, even, valid, seq,
+                             sample_time_s=0.0)
+    assert out.needs == "supraspinatus"
+
+
+def test_handover_keeps_the_first_groups_last_approach_next_to_the_next_board() -> None:
+    # One layer, 3 × 12 poses. Columns 0–9 load only the infraspinatus; columns 10–11 load only the
+    # supraspinatus (the infraspinatus rests there). Targets 0.80:0.15 (ratio ≥ 3): once the
+    # infraspinatus is within pre_position of its target while the supraspinatus needs more, its
+    # catch-up board keeps only the poses within handover_cells of columns 10–11, so the trip after
+    # it is done is short.
+    g_i = np.full((1, 3, 12), 0.004)
+    g_s = np.zeros((1, 3, 12))
+    g_i[0, :, 10:], g_s[0, :, 10:] = -0.001, 0.004
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    targets = {"infraspinatus": 0.80, "supraspinatus": 0.15}
+    valid = np.ones(g_i.shape, dtype=bool)
+    cfg = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, pre_position=0.04, handover_cells=2,
+                           guard_s=0.0, finish_guard_s=0.0)
+    near = {"infraspinatus": 0.77, "supraspinatus": 0.0}
+    out = predictive_balance(rates, near, targets, valid, cfg, sample_time_s=0.0)
+    assert out.mode == "catch_up" and out.allowed[0].tolist() == [[False] * 8 + [True] * 2 + [False] * 2] * 3
+    # Further from its target, with handover off, or with a target ratio below handover_ratio (0.45:0.20
+    # campaigns overshot more with it), the whole catch-up region is offered.
+    whole = [[True] * 10 + [False] * 2] * 3
+    far = {"infraspinatus": 0.70, "supraspinatus": 0.0}
+    assert predictive_balance(rates, far, targets, valid, cfg, sample_time_s=0.0).allowed[0].tolist() == whole
+    off = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, pre_position=0.04, handover_cells=0,
+                           guard_s=0.0, finish_guard_s=0.0)
+    assert predictive_balance(rates, near, targets, valid, off, sample_time_s=0.0).allowed[0].tolist() == whole
+    mild = {"infraspinatus": 0.45, "supraspinatus": 0.20}
+    out = predictive_balance(rates, {"infraspinatus": 0.42, "supraspinatus": 0.0}, mild, valid, cfg, sample_time_s=0.0)
+    assert out.allowed[0].tolist() == whole
+    with pytest.raises(ValueError):
+        PredictiveConfig(handover_cells=-1)

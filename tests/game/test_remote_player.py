@@ -1,4 +1,4 @@
-"""The simulated patient's aiming correction on a device (robot/camera intents)."""
+"""The simulated patient on a device (robot/camera intents): aiming correction, looking for purple."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cuffguard.game.remote_player import MAX_CORRECTION_RAD, RemotePlayer
+from cuffguard.game.remote_player import MAX_CORRECTION_RAD, SWEEP_STALL_S, RemotePlayer
 
 PE = np.radians(np.arange(-80, 81, 10.0))
 SE = np.radians(np.arange(0, 145, 10.0))
@@ -41,3 +41,48 @@ def test_the_intent_never_leaves_the_board(seen_path) -> None:
     for k, seen in enumerate(seen_path):
         q = p._corrected(aim.copy(), np.array(seen), 0.1 * k)
         assert PE[0] <= q[0] <= PE[-1] and SE[0] <= q[1] <= SE[-1] and AR[0] <= q[2] <= AR[-1]
+
+
+def _frame(t: float, layer: int) -> dict:
+    return {"type": "play_frame", "state": "running", "mode": "robot", "t_s": t, "layer": layer,
+            "player_xy": [0.0, float(SE[3])], "enemy_xy": [float(PE[0]), float(SE[-1])], "bonus_xy": None,
+            "rating_due": False, "score": 0.0}
+
+
+def _intent_ar(p: RemotePlayer, t: float, layer: int) -> float:
+    intents = [m for m in p.handle(_frame(t, layer)) if m["type"] == "intent"]
+    assert len(intents) == 1
+    return float(intents[0]["pose_rad"][2])
+
+
+def test_looking_for_purple_turns_back_where_the_device_stops_short_of_the_last_layer() -> None:
+    # Nothing purple seen yet: the patient turns the arm layer by layer towards the last layer. The
+    # robot stops two layers short of it (its workspace edge); a patient who kept pushing there would
+    # never see the purple on the other side (robot campaigns: sessions parked at ar = 85° with no
+    # fatigue until their timeout).
+    p, top = _player(), AR.size - 1
+    stuck = top - 2
+    t = 0.0
+    for layer in range(top - 4, stuck + 1):
+        assert p._sweep_from(layer, t, AR.size) == layer + 1
+        t += 0.4
+    t_stuck = t - 0.4
+    while t < t_stuck + SWEEP_STALL_S - 0.05:
+        assert p._sweep_from(stuck, t, AR.size) == stuck + 1  # still trying
+        t += 0.1
+    assert p._sweep_from(stuck, t_stuck + SWEEP_STALL_S, AR.size) == stuck - 1  # turned back
+    assert p._sweep_from(stuck - 1, t_stuck + SWEEP_STALL_S + 0.4, AR.size) == stuck - 2
+    assert p._sweep_from(0, t + 5.0, AR.size) == 1  # at the first layer it turns round as before
+    assert p._sweep_from(top, t + 6.0, AR.size) == top - 1
+
+
+def test_the_device_intent_heads_back_after_the_sweep_stalls() -> None:
+    # Through the play messages: parked on one layer while aiming past it, the intent's axial rotation
+    # first points beyond the layer, and after SWEEP_STALL_S below it.
+    p, layer = _player(), AR.size - 3
+    t, first = 0.0, _intent_ar(p, 0.0, layer)
+    assert first > AR[layer]
+    while t < SWEEP_STALL_S + 1.0:
+        t += 0.1
+        last = _intent_ar(p, t, layer)
+    assert last < AR[layer]

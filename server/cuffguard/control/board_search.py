@@ -46,6 +46,7 @@ class Frame:
     anchor: tuple[int, int, int] | None
     trips: TripModel | None
     config: PredictiveConfig
+    handover: bool = False
 
     @property
     def ratio(self) -> float:
@@ -60,6 +61,14 @@ class Frame:
             return None
         return near_rest(self.g_n, self.p_m, self.valid, self.config)
 
+    @cached_property
+    def near_handover(self) -> Mask | None:
+        """Rule 10's poses while n, finishing first, is within ``config.pre_position`` of its target: near
+        a pose where n rests robustly while m loads (where the next board will be), else None."""
+        if not (self.handover and self.config.handover_cells > 0 and 0 < self.z[self.n] <= self.config.pre_position):
+            return None
+        return near_rest(self.g_m, self.p_n, self.valid, self.config, self.config.handover_cells)
+
     @property
     def base(self) -> BalancerConfig:
         return BalancerConfig(largest_region=self.config.largest_region)
@@ -71,13 +80,15 @@ def playable(out: BalancerOutput, config: PredictiveConfig, cells: int | None = 
     return int(out.allowed.sum(axis=(1, 2)).max()) >= (config.min_cells if cells is None else cells)
 
 
-def near_rest(g_n: Array, p_m: Array, valid: Mask, config: PredictiveConfig) -> Mask:
-    """Rule 8: the poses within ``config.pre_cells`` grid steps (in every axis, layers included) of one
-    where m rests robustly (pessimistic rate × ``guard_s`` ≤ ``margin``) while n still loads — where
-    the player should be when m crosses its target, so that the trip to rest is short. A box
-    maximum filter: the same as ``pre_cells`` 26-connected dilations, in one separable pass."""
+def near_rest(g_n: Array, p_m: Array, valid: Mask, config: PredictiveConfig, cells: int | None = None) -> Mask:
+    """Rule 8: the poses within ``cells`` (default ``config.pre_cells``) grid steps (in every axis,
+    layers included) of one where m rests robustly (pessimistic rate ``p_m`` × ``guard_s`` ≤ ``margin``)
+    while n still loads (``g_n`` > 0) — where the player should be when m crosses its target, so that
+    the trip to rest is short. Rule 10 asks the same with the groups' roles swapped. A box maximum
+    filter: the same as ``cells`` 26-connected dilations, in one separable pass."""
     rest = valid & (g_n > 0) & slow(p_m, 0.0, config.margin, config.guard_s)
-    return ndimage.maximum_filter(rest, size=2 * config.pre_cells + 1, mode="constant", cval=False)
+    size = 2 * (config.pre_cells if cells is None else cells) + 1
+    return ndimage.maximum_filter(rest, size=size, mode="constant", cval=False)
 
 
 def slow(rate: Array, need: float, margin: float, seconds: float) -> Mask:
@@ -142,6 +153,8 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
     n_allow = z[f.n] + margin if z[f.m] > 0 else np.inf  # once m is done, n's crossing ends the game
+    if f.near_handover is not None and np.count_nonzero(rest & f.near_handover) >= cfg.min_cells:
+        rest &= f.near_handover  # rule 10: n's last approach next to where m will load
     for cells, labels in _candidates(f, (n_allow, max(z[f.m], 0.0) + rest_margin), rest, reach):
         out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode=mode,
                      needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),

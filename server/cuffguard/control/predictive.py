@@ -80,6 +80,23 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    sample, 1/3 s): traced games (0.45:0.20) crossed on a pose loading n at 0.03/s and overshot by one
    sample's 0.009.
 
+10. **Sequential finish for unequal targets** (``sequential``, ``handover_cells``, ``handover_ratio``).
+   Traced games (0.80:0.15, 2026-12-17): the ratio band of rule 1 is almost never playable on this
+   model (20–40 scattered cells of ≈ 30 000, the largest region 2–4 cells: both groups load together
+   only on thin boundaries between their regions), so the game ran on catch-up boards, and "catch up
+   the group that needs more" handed over every time the needs crossed — each time a trip between
+   far-apart regions, over high-elevation poses loading the supraspinatus at 0.02–0.03/s (one game:
+   +0.06 in 3 s, then 0.05 over its target). With unequal targets the group with the larger target
+   is now caught up first whatever the needs (the ratio band still comes first whenever it is
+   playable) and the other rests until it is done: one hand-over per game. When that target is at
+   least ``handover_ratio`` times the other's and the other still needs more, its approach within
+   ``pre_position`` of its target keeps only poses within ``handover_cells`` grid steps of a pose where
+   it rests robustly while the other loads — the next board — when ``min_cells`` of them are there,
+   so the trip after the hand-over is short (rule 8's idea for catch-up boards; at 0.45:0.20 it
+   lengthened the trips and overshot more, hence the ratio). Equal targets keep the order by need:
+   either fixed order made the group that finished first overshoot. Rule 7 applies only to unequal
+   targets, so with ``sequential`` on (the default) it is superseded; it still acts with it off.
+
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.
 """
@@ -147,13 +164,15 @@ def predictive_balance(
         empty = np.zeros(valid.shape, dtype=bool)
         return BalancerOutput(empty, np.zeros(valid.shape), "over", None, float("nan"), 0.0, 0, dict(levels), True)
     n, m = _order(z, targets, config, previous_needs, last)
+    # Rule 10's hand-over board, while the sequential order overrides "the one that needs more".
+    handover = config.sequential and z[m] > z[n] > 0 and targets[n] >= config.handover_ratio * targets[m]
     margin = config.margin
     # Poses where neither group would gain more than its need (+ margin) while the player stays guard_s
     # there: the exit guard at the unwidened margin, and the cells safe trips may cross.
     slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
     frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
                   predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
-                  slow_both, levels, sample_time_s, anchor, trips, config)
+                  slow_both, levels, sample_time_s, anchor, trips, config, handover)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)
@@ -169,9 +188,12 @@ def predictive_balance(
 
 def _order(z: Mapping[str, float], targets: Mapping[str, float], config: PredictiveConfig,
            previous_needs: str | None, last: str | None) -> tuple[str, str]:
-    """(n, m): n the group to catch up — the one that needs more, kept by the switch hysteresis, or
-    the one that should finish first when both are nearly done (item 7) — and m the other."""
+    """(n, m): n the group to catch up — with unequal targets the larger target's until it is done
+    (rule 10), else the one that needs more, kept by the switch hysteresis, or the one that should
+    finish first when both are nearly done (rule 7) — and m the other."""
     a, b = tuple(z)
+    if config.sequential and z[a] > 0 and z[b] > 0 and targets[a] != targets[b]:
+        return (a, b) if targets[a] > targets[b] else (b, a)  # rule 10: the larger target first
     n, m = (a, b) if z[a] >= z[b] else (b, a)
     hysteresis = min(config.switch_hysteresis, config.switch_hysteresis_rel * z[n])
     if previous_needs == m and z[m] > 0 and z[m] >= z[n] - hysteresis:

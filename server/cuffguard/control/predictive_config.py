@@ -26,7 +26,10 @@ class PredictiveConfig:
     ``pre_position`` [-] (0: off) and ``pre_cells`` [grid steps] item 8: from which need on the group that
     needs less finishes next to where it will rest, and how near; ``finish_guard_s`` [s] item 9: within how
     long the last group may not gain more than its need + margin once the other is done (at least one
-    fatigue sample)."""
+    fatigue sample); ``sequential`` item 10: with unequal targets the larger one is caught up first
+    whatever the needs, and ``handover_cells`` [grid steps] (0: off) how near the next board its last
+    approach stays once it is within ``pre_position`` of its target, when its target is at least
+    ``handover_ratio`` times the other's."""
 
     tolerance: float = 0.15
     guard_s: float = 3.0
@@ -54,13 +57,17 @@ class PredictiveConfig:
     pre_position: float = 0.04
     pre_cells: int = 3
     finish_guard_s: float = 1.0
+    sequential: bool = True
+    handover_cells: int = 3
+    handover_ratio: float = 3.0
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
                 and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
                 and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1] and self.finish_last_within >= 0
                 and self.trip_speed_rad_s > 0 and self.trip_rotation_rad_s > 0
-                and self.pre_position >= 0 and self.pre_cells >= 1 and self.finish_guard_s >= 0):
+                and self.pre_position >= 0 and self.pre_cells >= 1 and self.finish_guard_s >= 0
+                and self.handover_cells >= 0 and self.handover_ratio >= 1):
             raise ValueError(f"invalid PredictiveConfig {self}")
 
 

@@ -30,6 +30,10 @@ MAX_CORRECTION_RAD = np.radians(15.0)
 #: The correction leaks away with this time constant [s]: a patient who pushes and does not get there
 #: (a pose the robot cannot reach) eases off instead of pushing ever harder.
 CORRECTION_LEAK_S = 2.0
+#: While it looks through the layers for purple, the simulated patient turns back after this long [s]
+#: on one layer: a device that cannot rotate the arm further (a robot's workspace edge) stops the
+#: sweep short of the last layer, and a patient would not push there for the rest of the session.
+SWEEP_STALL_S = 2.0
 
 
 class RemotePlayer:
@@ -47,6 +51,8 @@ class RemotePlayer:
         self._last_send_t = -np.inf
         self._last_key_t = -np.inf
         self._sweep = 1
+        self._sweep_layer: int | None = None
+        self._sweep_t = 0.0
         self._last_frame: dict | None = None
         self._correction = np.zeros(3)
         self._last_t: float | None = None
@@ -112,9 +118,7 @@ class RemotePlayer:
         intent = self.player.act(t, q, view, np.asarray(frame["enemy_xy"], dtype=float), bonus)
         want = intent.layer
         if not self.allowed.any():  # nothing purple seen yet: look through the layers
-            if layer in (0, axes.axial_rot.size - 1):
-                self._sweep = 1 if layer == 0 else -1
-            want = layer + self._sweep
+            want = self._sweep_from(layer, t, axes.axial_rot.size)
         if t - self._last_send_t < SEND_PERIOD_S:
             return out
         self._last_send_t = t
@@ -130,6 +134,17 @@ class RemotePlayer:
             out.append({"type": "intent", "pose_rad": [float(x) for x in pose]})
         self.counts["inputs"] += len(out)
         return out
+
+    def _sweep_from(self, layer: int, t: float, layers: int) -> int:
+        """The next layer to look at: on towards the last (or first) layer, back at either end, and back
+        when the layer has not changed for :data:`SWEEP_STALL_S` (the device stopped short of the end)."""
+        if layer != self._sweep_layer:
+            self._sweep_layer, self._sweep_t = layer, t
+        elif t - self._sweep_t >= SWEEP_STALL_S:
+            self._sweep, self._sweep_t = -self._sweep, t
+        if layer in (0, layers - 1):
+            self._sweep = 1 if layer == 0 else -1
+        return layer + self._sweep
 
     def _corrected(self, aim: np.ndarray, seen: np.ndarray, t: float) -> np.ndarray:
         """The device intent: the aim plus the integrated seen error (module docstring)."""
