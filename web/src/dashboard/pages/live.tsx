@@ -48,7 +48,8 @@ function Facts({ s, f, patient }: { s: Session; f: SessionFrame | null; patient:
         {online === null ? "waiting" : online ? "online" : "OFFLINE"}</span></>],
     ["Mode", `${s.mode} · ${s.version}`],
     ["Balancer", s.balancer],
-    ["Targets", Object.entries(targets).map(([g, v]) => `${label(g)} ${v.toFixed(2)}`).join(" · ")],
+    // One line per group: joined with " · " the pair wrapped over four lines in the narrow side card.
+    ["Targets", <>{Object.entries(targets).map(([g, v]) => <span key={g} class="line">{label(g)} {v.toFixed(2)}</span>)}</>],
     ["Margin", s.margin.toFixed(2)],
     ["Elapsed", clock(f?.t_s ?? 0)],
     ["Score", f ? f.score.toFixed(0) : "–"],
