@@ -25,6 +25,12 @@ def _one_layer(*rows: list[float]) -> np.ndarray:
     return np.array(rows, dtype=float)[None]
 
 
+def _each_loads_one(rate: float) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Two poses: pose 0 loads only the infraspinatus, pose 1 only the supraspinatus, at ``rate`` [1/s]."""
+    rates = {"infraspinatus": _one_layer([rate, 0.0]), "supraspinatus": _one_layer([0.0, rate])}
+    return rates, np.ones((1, 1, 2), dtype=bool)
+
+
 def _constant_grid(infra_n: float, supra_n: float):
     """A 3 × 3 × 3 grid with one bundle per group and the same force [N] at every pose."""
     groups = {"infraspinatus": ("I",), "supraspinatus": ("S",)}
@@ -176,11 +182,9 @@ def test_finish_last_makes_the_other_group_finish_first_near_the_end() -> None:
     # Pose 0 loads only the infraspinatus, pose 1 only the supraspinatus. Both are nearly done and the
     # supraspinatus (smaller target) needs more: by need it is caught up first; with finish_last it
     # rests while the infraspinatus, whose target is larger, finishes first.
-    g_i, g_s = _one_layer([0.002, 0.0]), _one_layer([0.0, 0.002])
-    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    rates, valid = _each_loads_one(0.002)
     targets = {"infraspinatus": 0.45, "supraspinatus": 0.20}
     levels = {"infraspinatus": 0.445, "supraspinatus": 0.19}
-    valid = np.ones(g_i.shape, dtype=bool)
     # Rule 7 on its own: rule 10 (sequential) would put the larger target first at every need.
     plain = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, finish_last=None, sequential=False)
     out = predictive_balance(rates, levels, targets, valid, plain, sample_time_s=0.0)
@@ -283,11 +287,9 @@ def test_sequential_finish_catches_up_the_larger_target_first_whatever_the_needs
     # infraspinatus needs 0.05, the supraspinatus 0.12. By need the supraspinatus would be caught up
     # now (and the infraspinatus again later: a trip between the two regions each time the needs
     # cross); rule 10 keeps catching up the infraspinatus until it is done, then the other.
-    g_i, g_s = _one_layer([0.004, 0.0]), _one_layer([0.0, 0.004])
-    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    rates, valid = _each_loads_one(0.004)
     targets = {"infraspinatus": 0.80, "supraspinatus": 0.15}
     levels = {"infraspinatus": 0.75, "supraspinatus": 0.03}
-    valid = np.ones(g_i.shape, dtype=bool)
     by_need = PredictiveConfig(largest_region=False, min_cells=1, ratio_min_cells=1, sequential=False)
     out = predictive_balance(rates, levels, targets, valid, by_need, sample_time_s=0.0)
     assert out.needs == "supraspinatus" and out.allowed[0, 0].tolist() == [False, True]

@@ -26,10 +26,11 @@ Candidate = tuple[Mask, Labelling | None]
 
 @dataclass(frozen=True)
 class Frame:
-    """One update's inputs: ``n`` the group being caught up (it needs more, or finishes first by rule 7),
-    ``m`` the other; needs ``z`` [-]; nominal ``g_*`` and pessimistic ``p_*`` rates [1/s] on the grid;
-    ``overshoot`` the predicted overshoot per pose (None once m is done); ``slow_both`` the poses where
-    neither group gains more than its need + margin within ``guard_s``; ``anchor`` the player's grid index."""
+    """One update's inputs: ``n`` the group being caught up (it needs more, finishes first by rule 7, or
+    has the larger target by rule 10), ``m`` the other; needs ``z`` [-]; nominal ``g_*`` and pessimistic
+    ``p_*`` rates [1/s] on the grid; ``overshoot`` the predicted overshoot per pose (None once m is done);
+    ``slow_both`` the poses where neither group gains more than its need + margin within ``guard_s``;
+    ``anchor`` the player's grid index; ``targets`` [-] (rule 10's hand-over needs them)."""
 
     n: str
     m: str
@@ -46,7 +47,7 @@ class Frame:
     anchor: tuple[int, int, int] | None
     trips: TripModel | None
     config: PredictiveConfig
-    handover: bool = False
+    targets: Mapping[str, float] | None = None
 
     @property
     def ratio(self) -> float:
@@ -63,11 +64,14 @@ class Frame:
 
     @cached_property
     def near_handover(self) -> Mask | None:
-        """Rule 10's poses while n, finishing first, is within ``config.pre_position`` of its target: near
-        a pose where n rests robustly while m loads (where the next board will be), else None."""
-        if not (self.handover and self.config.handover_cells > 0 and 0 < self.z[self.n] <= self.config.pre_position):
+        """Rule 10's poses while n, caught up first by the sequential order although m needs more, is within
+        ``config.pre_position`` of its target and its target is ``handover_ratio`` times m's: near a pose
+        where n rests robustly while m loads (where the next board will be), else None."""
+        cfg, z, t = self.config, self.z, self.targets
+        if not (cfg.sequential and cfg.handover_cells > 0 and t is not None and z[self.m] > z[self.n] > 0
+                and z[self.n] <= cfg.pre_position and t[self.n] >= cfg.handover_ratio * t[self.m]):
             return None
-        return near_rest(self.g_m, self.p_n, self.valid, self.config, self.config.handover_cells)
+        return near_rest(self.g_m, self.p_n, self.valid, cfg, cfg.handover_cells)
 
     @property
     def base(self) -> BalancerConfig:
@@ -126,8 +130,7 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
                                                   & slow(f.p_m, z[f.m], margin, cfg.guard_s))
     if not band.any():
         return None
-    if f.near_rest is not None and np.count_nonzero(band & f.near_rest) >= cfg.min_cells:
-        band &= f.near_rest  # rule 8: m's last approach next to where it will rest
+    band = _kept_near(band, f.near_rest, cfg.min_cells)  # rule 8: m's last approach next to where it will rest
     values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
     for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), band, reach):
         out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode="ratio",
@@ -153,8 +156,7 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
     n_allow = z[f.n] + margin if z[f.m] > 0 else np.inf  # once m is done, n's crossing ends the game
-    if f.near_handover is not None and np.count_nonzero(rest & f.near_handover) >= cfg.min_cells:
-        rest &= f.near_handover  # rule 10: n's last approach next to where m will load
+    rest = _kept_near(rest, f.near_handover, cfg.min_cells)  # rule 10: n's last approach next to m's board
     for cells, labels in _candidates(f, (n_allow, max(z[f.m], 0.0) + rest_margin), rest, reach):
         out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode=mode,
                      needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),
@@ -162,6 +164,13 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
         if playable(out, cfg):
             return out
     return None
+
+
+def _kept_near(mask: Mask, near: Mask | None, min_cells: int) -> Mask:
+    """``mask`` within ``near`` (rules 8 and 10) when that leaves at least ``min_cells`` poses, else unchanged."""
+    if near is None or np.count_nonzero(mask & near) < min_cells:
+        return mask
+    return mask & near
 
 
 def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[Candidate]:

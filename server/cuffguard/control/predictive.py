@@ -164,15 +164,13 @@ def predictive_balance(
         empty = np.zeros(valid.shape, dtype=bool)
         return BalancerOutput(empty, np.zeros(valid.shape), "over", None, float("nan"), 0.0, 0, dict(levels), True)
     n, m = _order(z, targets, config, previous_needs, last)
-    # Rule 10's hand-over board, while the sequential order overrides "the one that needs more".
-    handover = config.sequential and z[m] > z[n] > 0 and targets[n] >= config.handover_ratio * targets[m]
     margin = config.margin
     # Poses where neither group would gain more than its need (+ margin) while the player stays guard_s
     # there: the exit guard at the unwidened margin, and the cells safe trips may cross.
     slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
     frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
                   predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
-                  slow_both, levels, sample_time_s, anchor, trips, config, handover)
+                  slow_both, levels, sample_time_s, anchor, trips, config, targets)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)
