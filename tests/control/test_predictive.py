@@ -341,3 +341,58 @@ def test_handover_keeps_the_first_groups_last_approach_next_to_the_next_board() 
     assert out.allowed[0].tolist() == whole
     with pytest.raises(ValueError):
         PredictiveConfig(handover_cells=-1)
+
+
+def test_the_region_the_player_stands_in_stays_whole_under_the_safe_trips() -> None:
+    # The supraspinatus is done and rests in layer 0's poses 0–2 and all of layer 1; the infraspinatus
+    # needs 0.02. Layer 0's pose 1 loads it at 0.01/s: fine for the finish guard (1 s), but faster than
+    # its need over guard_s (3 s), so safe trips may not cross it. The player stands at (0, 0, 0), in the
+    # rest region 0–2: that region needs no trip and stays whole, rather than vanishing from under them.
+    g_i = np.array([[[0.002, 0.01, 0.002, 0.0, 0.0]], [[0.002] * 5]])
+    g_s = np.array([[[0.0, 0.0, 0.0, 0.02, 0.02]], [[0.0] * 5]])
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    levels = {"infraspinatus": 0.18, "supraspinatus": 0.205}
+    valid = np.ones(g_i.shape, dtype=bool)
+    cfg = PredictiveConfig(min_cells=2, ratio_min_cells=2)
+    out = predictive_balance(rates, levels, TARGETS, valid, cfg, anchor=(0, 0, 0))
+    assert out.mode == "rest_other"
+    assert out.allowed[0, 0].tolist() == [True, True, True, False, False]
+    assert out.allowed[1, 0].all()
+    # From layer 1 the safe trips still apply: the way into that region crosses pose 1, so only its
+    # single cells 0 and 2 are reachable (fewer than min_cells) and layer 0 offers nothing.
+    out = predictive_balance(rates, levels, TARGETS, valid, cfg, anchor=(1, 0, 0))
+    assert not out.allowed[0].any() and out.allowed[1, 0].all()
+
+
+def test_finish_in_place_keeps_the_players_region_when_the_trip_would_cost_the_done_group_more() -> None:
+    from cuffguard.control.trips import TripModel
+
+    # One layer, 3 × 13 poses. The infraspinatus is done and rests at columns 0–3 and 9–12; columns 4–8
+    # load it at 0.05/s (a wall). The supraspinatus needs 0.003: at columns 0–3, where the player stands,
+    # it loads at 0.01/s (0.0033 per 1/3 s sample, within need + margin; 0.01 over the 1 s finish guard,
+    # 0.005 too much), at columns 9–12 at 0.002/s (within the finish guard).
+    g_s = np.full((1, 3, 13), 0.002)
+    g_s[0, :, 0:4] = 0.01
+    g_i = np.full((1, 3, 13), -0.001)
+    g_i[0, :, 4:9] = 0.05
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    levels = {"infraspinatus": 0.2, "supraspinatus": 0.197}
+    valid = np.ones(g_s.shape, dtype=bool)
+    step5 = np.radians(5.0)
+    trips, anchor = TripModel((step5, step5, step5)), (0, 1, 1)
+    base = dict(min_cells=6, ratio_min_cells=6, robustness=0.0, safe_reach=False, waypoints=False)
+    # Without rule 11 the finish guard sends the player over the wall (≈ 0.4 s at 0.05/s: 0.02 for the
+    # done infraspinatus) to columns 9–12.
+    off = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base, finish_in_place=False),
+                             anchor=anchor, trips=trips, sample_time_s=1 / 3)
+    assert off.mode == "rest_other" and not off.allowed[0, :, :4].any() and off.allowed[0, :, 9:].all()
+    # Finishing in place costs the supraspinatus at most 0.01 − 0.003 − 0.002 = 0.005 over its target,
+    # less than the trip's price for the infraspinatus: the player's region stays.
+    on = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips,
+                            sample_time_s=1 / 3)
+    assert on.mode == "rest_other" and on.allowed[0, :, :4].all()
+    # With the wall gone the trip is free, and the finish guard's region wins again.
+    g_i[0, :, 4:9] = -0.001
+    clear = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips,
+                               sample_time_s=1 / 3)
+    assert not clear.allowed[0, :, :4].any() and clear.allowed[0, :, 9:].all()

@@ -8,7 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from cuffguard.control.regions import label_layers, largest_region_per_layer, reachable_from, restrict_labels
+from cuffguard.control.regions import (
+    label_layers,
+    largest_region_per_layer,
+    reachable_from,
+    region_at,
+    restrict_labels,
+)
 
 
 def _components(layer: np.ndarray) -> list[set[tuple[int, int]]]:
@@ -168,3 +174,18 @@ def test_a_labelling_of_another_shape_is_refused() -> None:
     m = np.ones((2, 3, 3), dtype=bool)
     with pytest.raises(ValueError, match="do not fit"):
         largest_region_per_layer(m, labelled=label_layers(np.ones((2, 3, 4), dtype=bool)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(1, 3), st.integers(1, 6), st.integers(1, 6))), st.data())
+def test_region_at_is_the_cells_own_component_in_its_layer(m: np.ndarray, data: st.DataObject) -> None:
+    cell = tuple(data.draw(st.integers(0, n - 1)) for n in m.shape)
+    out = region_at(m, cell)
+    if not m[cell]:
+        assert not out.any()
+        return
+    others = np.ones(m.shape[0], dtype=bool)
+    others[cell[0]] = False
+    assert not out[others].any()
+    own = next(c for c in _components(m[cell[0]]) if cell[1:] in c)
+    assert set(zip(*np.nonzero(out[cell[0]]), strict=True)) == own

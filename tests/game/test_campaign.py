@@ -47,3 +47,31 @@ def test_baseline_version_plays_to_the_end(coarse_grid, params) -> None:
 def test_bad_campaign_config_raises() -> None:
     with pytest.raises(ValueError, match="balancer"):
         CampaignConfig(balancer="pid")
+
+
+def test_a_pipeline_subclass_sees_every_balancer_update_and_changes_nothing(coarse_grid, params) -> None:
+    from cuffguard.game.pipeline import Pipeline
+
+    seen: list[float] = []
+
+    class Counting(Pipeline):  # what `bench balancer --games` does to time the updates
+        def balance(self, q, t_s: float, force: bool = False) -> bool:
+            updated = super().balance(q, t_s, force)
+            if updated:
+                seen.append(t_s)
+            return updated
+
+    plain = run_campaign(7, SHORT, coarse_grid, params, _truth, _cfg())
+    counted = run_campaign(7, SHORT, coarse_grid, params, _truth, _cfg(), pipeline=Counting)
+    assert (counted.overshoot, counted.duration_s, counted.score) == (plain.overshoot, plain.duration_s, plain.score)
+    # One update per fatigue sample (1/3 s) over the whole game.
+    assert len(seen) == pytest.approx(plain.duration_s * 3, abs=2)
+    assert seen == sorted(seen)
+
+
+def test_bench_balancer_times_whole_games(coarse_grid, params) -> None:
+    from cuffguard.bench.balancer import _time_games
+
+    ms, completed = _time_games(coarse_grid, params, 2)
+    assert len(ms) > 10 and all(t > 0 for t in ms)
+    assert completed == 2  # 0.20:0.20 and 0.45:0.20 on the stand-in field end within the 900 s

@@ -2,6 +2,9 @@
 
 An update = rescale the static grid by the current fatigue (rates of every pose), Eq. 2–3 mask (or the
 predictive criteria), largest region per layer, intensity map. Fatigue levels are drawn mid-game.
+With ``--games K`` the predictive balancer is also timed in K whole simulated games (the five default
+cases in turn, the simulated player, the static grid's forces as truth): the end game — rest boards,
+safe and priced trips, hand-overs — costs more than the mid-game trajectory ever reaches.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--resolution-deg", type=float, default=5.0)
     parser.add_argument("--balancer", choices=("thesis", "predictive"), default="predictive",
                         help="which one the headline keys report (both are always measured)")
+    parser.add_argument("--games", type=int, default=5,
+                        help="whole simulated games to time the predictive balancer in (0: skip)")
 
 
 def _time(balancer, grid, updates: int, rng) -> list[float]:
@@ -37,6 +42,36 @@ def _time(balancer, grid, updates: int, rng) -> list[float]:
     return out
 
 
+def _time_games(grid, params, games: int) -> tuple[list[float], int]:
+    """Milliseconds per predictive-balancer update over ``games`` whole games (seeded, one process),
+    and the number of games that ended with the targets reached."""
+    from cuffguard.commands.simulate import DEFAULT_CASES, parse_cases
+    from cuffguard.control.fatigue_grid import forces_at
+    from cuffguard.game.campaign import CampaignConfig, run_campaign
+    from cuffguard.game.pipeline import Pipeline
+    from cuffguard.game.rules import GameConfig
+
+    times: list[float] = []
+
+    class TimedPipeline(Pipeline):
+        def balance(self, q, t_s: float, force: bool = False) -> bool:
+            t0 = time.perf_counter()
+            updated = super().balance(q, t_s, force)
+            if updated:
+                times.append((time.perf_counter() - t0) * 1e3)
+            return updated
+
+    cases = parse_cases(DEFAULT_CASES)
+    config = CampaignConfig(game=GameConfig(max_duration_s=900.0))
+    completed = 0
+    for k in range(games):
+        infra, supra = cases[k % len(cases)]
+        r = run_campaign(k, {"infraspinatus": infra, "supraspinatus": supra}, grid, params,
+                         lambda q, qd: forces_at(grid, q), config, pipeline=TimedPipeline)
+        completed += r.reason == "completed"
+    return times, completed
+
+
 def run(args: argparse.Namespace) -> dict:
     import numpy as np
 
@@ -54,6 +89,12 @@ def run(args: argparse.Namespace) -> dict:
         ms = np.array(_time(cls(grid, params, targets), grid, max(10, args.updates), np.random.default_rng(0)))
         result[f"{kind}_update_ms_median"] = float(np.median(ms))
         result[f"{kind}_update_ms_p99"] = float(np.percentile(ms, 99))
+    if args.games > 0:
+        times, completed = _time_games(grid, params, args.games)
+        game_ms = np.array(times)
+        result.update(predictive_game_update_ms_median=float(np.median(game_ms)),
+                      predictive_game_update_ms_p99=float(np.percentile(game_ms, 99)),
+                      predictive_game_updates=len(times), games=args.games, games_completed=completed)
     result["balancer"] = args.balancer
     result["update_ms_median"] = result[f"{args.balancer}_update_ms_median"]
     result["update_ms_p99"] = result[f"{args.balancer}_update_ms_p99"]

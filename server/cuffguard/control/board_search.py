@@ -15,7 +15,7 @@ from scipy import ndimage
 
 from cuffguard.control.balancer import BalancerConfig, BalancerOutput, finish, normalise
 from cuffguard.control.predictive_config import PredictiveConfig
-from cuffguard.control.regions import Labelling, label_layers, restrict_labels
+from cuffguard.control.regions import Labelling, label_layers, region_at, restrict_labels
 from cuffguard.control.trips import TripModel, affordable, waypoints
 
 Array = NDArray[np.float64]
@@ -151,7 +151,10 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
     # The resting group's margin widens only in the second half of the widening: letting it fatigue
     # "a little" while the player crosses black areas is what overshoots at the end.
     rest_margin = cfg.margin * cfg.widen_factor ** max(0, widened - cfg.max_widen // 2)
-    rest = f.valid & (f.g_n > 0) & slow(f.p_m, 0.0, rest_margin, cfg.guard_s) & n_guard
+    m_rests = f.valid & (f.g_n > 0) & slow(f.p_m, 0.0, rest_margin, cfg.guard_s)
+    rest = m_rests & n_guard
+    if cfg.finish_in_place and z[f.m] <= 0:
+        rest = _finish_in_place(f, rest, m_rests, margin, rest_margin)
     if not rest.any():
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
@@ -164,6 +167,22 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
         if playable(out, cfg):
             return out
     return None
+
+
+def _finish_in_place(f: Frame, rest: Mask, m_rests: Mask, margin: float, rest_margin: float) -> Mask:
+    """Rule 11: once m is done and the player stands off the finish-guarded rest board, keep the player's
+    own region of the rest board guarded for one fatigue sample instead, when n's excess at the player's
+    pose within the finish guard is smaller than the cheapest trip to the finish-guarded board would
+    cost (rule 6's price: the most a group's trip gain exceeds its allowance)."""
+    a, cfg, z = f.anchor, f.config, f.z
+    if a is None or f.trips is None or rest[a]:
+        return rest
+    own = region_at(m_rests & slow(f.p_n, z[f.n], margin, f.sample_time_s), a)
+    if np.count_nonzero(own) < cfg.min_cells:
+        return rest
+    in_place = max(0.0, float(f.p_n[a]) * max(f.sample_time_s, cfg.finish_guard_s) - z[f.n] - margin)
+    _, trip = affordable(rest, [f.p_n, f.p_m], [np.inf, rest_margin], a, f.trips, cfg.margin, cfg.min_cells)
+    return rest | own if in_place < trip else rest
 
 
 def _kept_near(mask: Mask, near: Mask | None, min_cells: int) -> Mask:
@@ -180,7 +199,9 @@ def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Ma
     m's. The affordable regions are whole regions of ``mask``, so one labelling serves both (labelling
     is most of an end-game update's cost)."""
     if reach is not None and (mask & reach).any():
-        mask = mask & reach
+        # The region the player stands in needs no trip: it stays whole (rule 3) even where it leaves the
+        # safe cells, else the board shrinks from under the player and sends them on a trip elsewhere.
+        mask = (mask & reach) | (region_at(mask, f.anchor) if f.anchor is not None else False)
     cfg = f.config
     if f.trips is None or f.anchor is None or not cfg.priced_trips:
         return [(mask, None)]

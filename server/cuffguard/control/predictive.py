@@ -43,6 +43,10 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    that was nearly done while the other, 0.02 behind, waited (the 0.20:0.20 case's systematic +0.01).
    If nothing reachable through safe poses fits even widened, the search runs again without that
    restriction (before the fallback), and the fallback too offers the region nearest to the player.
+   The region the player stands in needs no trip and stays whole: cut to its safe cells, it fell below
+   ``min_cells`` and the board jumped away from under the player (traced 0.20:0.20 game, 2026-12-17:
+   once the infraspinatus was done, the rest board let the supraspinatus load at up to its need per
+   second, the safe cells only at its need per 3 s; +0.017 from the trip that followed).
 
 6. **Priced trips and safe waypoints** (``priced_trips``, ``waypoints``; :mod:`cuffguard.control.trips`).
    Traces on the issue-12 muscle level: the trip to a region near in the board's plane often crosses
@@ -96,6 +100,15 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    lengthened the trips and overshot more, hence the ratio). Equal targets keep the order by need:
    either fixed order made the group that finished first overshoot. Rule 7 applies only to unequal
    targets, so with ``sequential`` on (the default) it is superseded; it still acts with it off.
+
+11. **Finish in place, priced** (``finish_in_place``). Traced games (0.20:0.45, 2026-12-17 late
+   evening): once m was done and n needed only 0.003, the finish guard (rule 9) emptied the player's
+   region, and the trip to a slow region elsewhere cost the done group 0.008 (that game: −0.023).
+   Now, when the player stands off the finish-guarded board, their own region of the rest board stays
+   on it (n guarded for one fatigue sample instead) if n's predicted excess there — its pessimistic rate
+   at the player's pose over the finish guard, less its need and the margin — is smaller than rule 6's
+   price of the cheapest trip to a finish-guarded region. Unpriced, always finishing in place moved the
+   overshoot to the last group instead (0.80:0.15 and 0.45:0.20 worse).
 
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.

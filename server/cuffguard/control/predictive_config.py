@@ -29,7 +29,9 @@ class PredictiveConfig:
     fatigue sample); ``sequential`` item 10: with unequal targets the larger one is caught up first
     whatever the needs, and ``handover_cells`` [grid steps] (0: off) how near the next board its last
     approach stays once it is within ``pre_position`` of its target, when its target is at least
-    ``handover_ratio`` times the other's."""
+    ``handover_ratio`` times the other's; ``finish_in_place`` item 11: once one group is done, the
+    player's own region stays when finishing there is predicted cheaper than the trip the finish guard
+    would send them on."""
 
     tolerance: float = 0.15
     guard_s: float = 3.0
@@ -60,6 +62,7 @@ class PredictiveConfig:
     sequential: bool = True
     handover_cells: int = 3
     handover_ratio: float = 3.0
+    finish_in_place: bool = True
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1

@@ -133,6 +133,16 @@ def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDAr
     return labels == labels[start]
 
 
+def region_at(mask: NDArray[np.bool_], cell: tuple[int, int, int]) -> NDArray[np.bool_]:
+    """The region of ``mask`` (in-plane 8-connected, in the cell's layer only) that contains ``cell``;
+    all False when ``cell`` is not in ``mask``."""
+    out = np.zeros(mask.shape, dtype=bool)
+    if mask[cell]:
+        labels, _ = ndimage.label(mask[cell[0]], structure=_STRUCTURE[1])
+        out[cell[0]] = labels == labels[cell[1:]]
+    return out
+
+
 def connected_to(target: NDArray[np.bool_], through: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """Cells of ``through`` from which ``target`` can be reached through ``through`` cells (26-connected
     as :func:`reachable_from`; a component counts when it touches ``target`` or one of its neighbours)."""

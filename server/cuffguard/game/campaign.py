@@ -72,8 +72,10 @@ class RunResult:
 
 
 def run_campaign(seed: int, targets: Mapping[str, float], grid: StaticForceGrid, params: PeternelParams,
-                 true_forces: TrueForces, config: CampaignConfig = CampaignConfig()) -> RunResult:
-    """Play one game to its end and measure the thesis overshoot (on the live sessions' pipeline step)."""
+                 true_forces: TrueForces, config: CampaignConfig = CampaignConfig(),
+                 pipeline: type[Pipeline] = Pipeline) -> RunResult:
+    """Play one game to its end and measure the thesis overshoot (on the live sessions' pipeline step).
+    ``pipeline`` lets a benchmark time the stages (a subclass); the game does not depend on it."""
     rng = np.random.default_rng(seed)
     game_rng, player_rng = rng.spawn(2)
     game_cfg = config.game if config.game.version == config.version else GameConfig(
@@ -82,7 +84,7 @@ def run_campaign(seed: int, targets: Mapping[str, float], grid: StaticForceGrid,
         max_duration_s=config.game.max_duration_s)
     pipe_cfg = PipelineConfig(balancer=config.balancer, game=game_cfg, balancer_period_s=params.sample_time_s,
                               thesis_config=config.thesis_config, predictive_config=config.predictive_config)
-    pipe = Pipeline(grid, params, targets, forces_only(true_forces), pipe_cfg, game_rng, config.start_pose_rad)
+    pipe = pipeline(grid, params, targets, forces_only(true_forces), pipe_cfg, game_rng, config.start_pose_rad)
     board, targets = pipe.board, pipe.targets
     player = (ControllerPlayer(board, config.player, player_rng) if config.version == "controller"
               else BaselinePlayer(board, config.player, player_rng))
