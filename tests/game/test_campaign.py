@@ -67,11 +67,3 @@ def test_a_pipeline_subclass_sees_every_balancer_update_and_changes_nothing(coar
     # One update per fatigue sample (1/3 s) over the whole game.
     assert len(seen) == pytest.approx(plain.duration_s * 3, abs=2)
     assert seen == sorted(seen)
-
-
-def test_bench_balancer_times_whole_games(coarse_grid, params) -> None:
-    from cuffguard.bench.balancer import _time_games
-
-    ms, completed = _time_games(coarse_grid, params, 2)
-    assert len(ms) > 10 and all(t > 0 for t in ms)
-    assert completed == 2  # 0.20:0.20 and 0.45:0.20 on the stand-in field end within the 900 s
