@@ -47,7 +47,7 @@ class Frame:
     anchor: tuple[int, int, int] | None
     trips: TripModel | None
     config: PredictiveConfig
-    targets: Mapping[str, float] | None = None
+    targets: Mapping[str, float]
 
     @property
     def ratio(self) -> float:
@@ -68,10 +68,15 @@ class Frame:
         ``config.pre_position`` of its target and its target is ``handover_ratio`` times m's: near a pose
         where n rests robustly while m loads (where the next board will be), else None."""
         cfg, z, t = self.config, self.z, self.targets
-        if not (cfg.sequential and cfg.handover_cells > 0 and t is not None and z[self.m] > z[self.n] > 0
+        if not (cfg.sequential and cfg.handover_cells > 0 and z[self.m] > z[self.n] > 0
                 and z[self.n] <= cfg.pre_position and t[self.n] >= cfg.handover_ratio * t[self.m]):
             return None
         return near_rest(self.g_m, self.p_n, self.valid, cfg, cfg.handover_cells)
+
+    @property
+    def finish_guard_s(self) -> float:
+        """Rule 9's horizon [s]: ``config.finish_guard_s``, at least one fatigue sample."""
+        return max(self.sample_time_s, self.config.finish_guard_s)
 
     @property
     def base(self) -> BalancerConfig:
@@ -146,8 +151,7 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
     n must not cross too fast either: within ``guard_s`` while m still needs, within the finish guard
     (rule 9: the player's reaction, at least one fatigue sample) once m is done and n's crossing ends the game."""
     cfg, z = f.config, f.z
-    n_guard = slow(f.p_n, z[f.n], margin,
-                   max(f.sample_time_s, cfg.finish_guard_s) if z[f.m] <= 0 else cfg.guard_s)
+    n_guard = slow(f.p_n, z[f.n], margin, f.finish_guard_s if z[f.m] <= 0 else cfg.guard_s)
     # The resting group's margin widens only in the second half of the widening: letting it fatigue
     # "a little" while the player crosses black areas is what overshoots at the end.
     rest_margin = cfg.margin * cfg.widen_factor ** max(0, widened - cfg.max_widen // 2)
@@ -180,7 +184,7 @@ def _finish_in_place(f: Frame, rest: Mask, m_rests: Mask, margin: float, rest_ma
     own = region_at(m_rests & slow(f.p_n, z[f.n], margin, f.sample_time_s), a)
     if np.count_nonzero(own) < cfg.min_cells:
         return rest
-    in_place = max(0.0, float(f.p_n[a]) * max(f.sample_time_s, cfg.finish_guard_s) - z[f.n] - margin)
+    in_place = max(0.0, float(f.p_n[a]) * f.finish_guard_s - z[f.n] - margin)
     _, trip = affordable(rest, [f.p_n, f.p_m], [np.inf, rest_margin], a, f.trips, cfg.margin, cfg.min_cells)
     return rest | own if in_place < trip else rest
 
