@@ -22,12 +22,16 @@ from pathlib import Path
 
 import httpx
 import jsonschema
+import numpy as np
 import pytest
 import websockets
 
 from cuffguard.bus import codec
 from cuffguard.bus.connection import BusConfig, open_connection
 from cuffguard.bus.messages import RobotState
+from cuffguard.control.fatigue_grid import GridAxes
+from cuffguard.robotsim.config import SimConfig
+from cuffguard.session.reach_cache import load_or_build_reach
 from tests.conftest import CUFFGUARD, REPO_ROOT, free_port
 from tests.helpers import stop_process, wait_for
 
@@ -226,12 +230,21 @@ def test_robot_session_with_the_virtual_patient(clinic, kuka) -> None:
     # This checks the flow (robot → server → bot → completed, stored); how well the balancer keeps the
     # overshoot down is measured by `simulate` and the acceptance check. Targets this small are reached in
     # seconds, faster than an arm moves across the board, so the safety margin is widened here.
+    # kuka-sim's set-up's reach map, stored before the session: the server's copy then loads at once.
+    reach, _ = load_or_build_reach(SimConfig().geometry, GridAxes.thesis(np.deg2rad(15.0)),
+                                   directory=clinic.env["CUFFGUARD_CACHE_DIR"])
     sid = clinic.session("robot", kuka, margin=0.5)
     bot = clinic.bot(sid, seed=5)
     assert clinic.api("POST", f"/sessions/{sid}/start").status_code == 200
     url = clinic.base.replace("http", "ws") + f"/api/v1/sessions/{sid}/live"
-    frames = [m for m in asyncio.run(_live(url, clinic.cookie(), 40)) if m["type"] == "session_frame"]
+    messages = asyncio.run(_live(url, clinic.cookie(), 40))
+    frames = [m for m in messages if m["type"] == "session_frame"]
     assert any(f["force_n"] is not None and f["joints_rad"] is not None for f in frames)
+    # The board offers only poses the robot can hold the arm in, from the first board on.
+    boards = [m for m in messages if m["type"] == "board"]
+    assert boards and not reach.reachable.all()
+    for b in boards:
+        assert not np.any(np.array(b["allowed"], dtype=bool) & ~reach.reachable[b["layer"]]), b["layer"]
     assert all(f["sample_t_ns"] is None or f["sample_t_ns"] <= f["server_t_ns"] for f in frames)
     summary = _finish(clinic, sid, bot)
     assert summary["mode"] == "robot" and summary["inputs"] > 0
@@ -241,6 +254,7 @@ def test_robot_session_with_the_virtual_patient(clinic, kuka) -> None:
     start = next(e for e in clinic.api("GET", f"/sessions/{sid}/events").json() if e["kind"] == "start")
     assert start["detail"]["robot_setup"] == "reported by the robot"
     assert start["detail"]["robot_setup_source"] == "robot"
+    assert start["detail"]["robot_reach_fraction"] == round(reach.fraction, 4)
 
 
 def _robot_modes(zenoh: str, device: str, seconds: float) -> list[tuple[int, str]]:

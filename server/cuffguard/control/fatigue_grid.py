@@ -105,13 +105,16 @@ class GridAxes:
 class StaticForceGrid:
     """Static forces [N] of the protected bundles, ``forces_n[k_ar, k_se, k_pe, j]`` for bundle ``names[j]``.
 
-    ``groups`` maps a protected group to its bundle names (all in ``names``).
+    ``groups`` maps a protected group to its bundle names (all in ``names``). ``allowed`` (shape
+    :attr:`GridAxes.shape`, default all) limits the valid poses further, e.g. to those a robot set-up
+    can reach; the forces there stay, so a trip priced across such a pose still costs what it costs.
     """
 
     axes: GridAxes
     names: tuple[str, ...]
     forces_n: NDArray[np.float64]
     groups: Mapping[str, tuple[str, ...]]
+    allowed: NDArray[np.bool_] | None = field(default=None, repr=False)
     members: dict[str, NDArray[np.intp]] = field(init=False, repr=False)
     valid: NDArray[np.bool_] = field(init=False, repr=False)
     bundle_major: NDArray[np.float64] = field(init=False, repr=False)
@@ -131,6 +134,8 @@ class StaticForceGrid:
         # Failed solves arrive as NaN: such poses are marked invalid (the balancer never allows them)
         # and carry zero force so the rate arithmetic stays finite.
         valid = np.all(np.isfinite(f), axis=-1)
+        if self.allowed is not None:
+            valid &= _checked_allowed(self.allowed, self.axes.shape)
         object.__setattr__(self, "valid", valid)
         object.__setattr__(self, "forces_n", np.where(np.isfinite(f), f, 0.0))
         # (n_bundles, n_ar, n_se, n_pe) contiguous copy: the hot loop reads one bundle at a time.
@@ -141,6 +146,22 @@ class StaticForceGrid:
     @property
     def group_names(self) -> tuple[str, ...]:
         return tuple(self.groups)
+
+    def restricted(self, allowed: NDArray[np.bool_]) -> StaticForceGrid:
+        """The same grid with the poses where ``allowed`` (shape :attr:`GridAxes.shape`) is False marked
+        invalid too, e.g. those a robot set-up cannot reach: the balancer never offers an invalid pose."""
+        forces = np.where(self.valid[..., None], self.forces_n, np.nan)  # failed solves stay failed
+        allowed = _checked_allowed(allowed, self.axes.shape)
+        if self.allowed is not None:
+            allowed = allowed & self.allowed
+        return StaticForceGrid(self.axes, self.names, forces, self.groups, allowed=allowed)
+
+
+def _checked_allowed(allowed: ArrayLike, shape: tuple[int, int, int]) -> NDArray[np.bool_]:
+    a = np.asarray(allowed)
+    if a.shape != shape or a.dtype != bool:
+        raise ValueError(f"allowed must be a boolean array of shape {shape}, got {a.dtype} {a.shape}")
+    return a
 
 
 def build_static_grid(

@@ -158,6 +158,15 @@ class Pipeline:
         self._fresh = True
 
     # -- stage 2: balancer ---------------------------------------------------------------------------
+    def restrict(self, allowed: NDArray[np.bool_]) -> None:
+        """Offer only the grid poses where ``allowed`` (shape of the grid's axes) is True from the next
+        :meth:`balance` on, which updates the board whatever its period (e.g. the poses the session's
+        robot can hold the arm in; the forces stay as they are)."""
+        self.grid = self.grid.restricted(allowed)
+        if self.balancer is not None:
+            self.balancer.grid = self.grid  # rate models depend on the forces only: they stay valid
+        self._fresh, self._last_balance_t = True, -np.inf
+
     def _background(self, q: Array, t_s: float) -> BalancerOutput:
         if self.balancer is not None:
             return self.balancer.update(self.v, q, t_s)

@@ -144,3 +144,23 @@ def brace_geometry(cfg: SimConfig) -> ra.BraceGeometry:
         brace_mass_kg=t.brace_mass_kg, brace_com_in_sensor=tuple(t.brace_com_in_sensor),
         gravity_base=cfg.gravity_base,
     )
+
+
+def tool_from_geometry(geometry: ra.BraceGeometry) -> iiwa.Tool:
+    """The iiwa :class:`~cuffguard.robotsim.iiwa.Tool` a reported set-up describes (the inverse of
+    :func:`brace_geometry` for the frames; the sensor's mass is not reported and keeps its default).
+
+    The brace frame on the flange fixes the brace rotation, bracket shift and sensor face → elbow centre
+    offset; the brace's centre of mass (half its plate thickness above the sensor) splits that offset
+    into plate and elbow half-width. ValueError if the geometry has no such tool (brace below the
+    sensor face, bracket shift beyond :data:`~cuffguard.robotsim.iiwa.MAX_SHIFT_M`)."""
+    p_fe = np.asarray(geometry.brace_in_flange_pos, dtype=float)
+    sensor = float(np.asarray(geometry.sensor_in_flange_pos, dtype=float)[2])
+    offset = float(p_fe[2]) - sensor
+    if not offset >= 0.0 or not sensor >= 0.0:
+        raise ValueError(f"the brace sits {offset:.4f} m from the sensor face and the sensor {sensor:.4f} m from "
+                         "the flange along its axis: no iiwa tool has that")
+    plate = min(max(2.0 * float(np.asarray(geometry.brace_com_in_sensor, dtype=float)[2]), 0.0), offset)
+    return iiwa.Tool(sensor_thickness_m=sensor, brace_mass_kg=float(geometry.brace_mass_kg), brace_thickness_m=plate,
+                     elbow_half_width_m=offset - plate, brace_rot=tuple(map(tuple, geometry.brace_in_flange_rot)),
+                     brace_shift_m=(float(p_fe[0]), float(p_fe[1])))

@@ -19,7 +19,9 @@ from cuffguard.fatigue.peternel import PeternelParams
 from cuffguard.game.pipeline import MuscleSample
 
 if TYPE_CHECKING:
+    from cuffguard.biomech.robot_angles import BraceGeometry
     from cuffguard.muscles.table import GeometryTable
+    from cuffguard.robotsim.reach_grid import ReachGrid
 
 log = logging.getLogger(__name__)
 
@@ -44,6 +46,30 @@ class SolverMuscles:
         return MuscleSample(forces, r.activations[self.cols], True)
 
 
+class ReachJob:
+    """One set-up's reach map, computed once in its own thread (it takes ≈ 10–20 s)."""
+
+    def __init__(self, setup: BraceGeometry, axes: GridAxes) -> None:
+        self.done = threading.Event()
+        self.result: ReachGrid | None = None
+        self.key: str | None = None
+        self.error: str | None = None
+        threading.Thread(target=self._run, args=(setup, axes), name="robot-reach", daemon=True).start()
+
+    def _run(self, setup: BraceGeometry, axes: GridAxes) -> None:
+        from cuffguard.session.reach_cache import load_or_build_reach
+
+        try:
+            self.result, self.key = load_or_build_reach(setup, axes)
+        except ValueError as exc:
+            self.error = str(exc)
+        except Exception as exc:  # reported to whoever waits
+            log.exception("could not compute the robot's reach")
+            self.error = f"{type(exc).__name__}: {exc}"
+        finally:
+            self.done.set()
+
+
 class ModelStore:
     """Grid, parameters and table, loaded once per server process."""
 
@@ -56,6 +82,8 @@ class ModelStore:
         self._table: GeometryTable | None = None
         self._ready = threading.Event()
         self._thread: threading.Thread | None = None
+        self._reach: dict[str, ReachJob] = {}
+        self._reach_lock = threading.Lock()
 
     def start(self) -> None:
         """Load (or build) the models in a background thread."""
@@ -88,6 +116,20 @@ class ModelStore:
         if self.error is not None:
             raise RuntimeError(f"session models unavailable: {self.error}")
         return True
+
+    def reach_job(self, setup: BraceGeometry) -> ReachJob:
+        """The job computing the robot set-up's reach over the grid (from the disk cache when it is
+        there): started on the first request for a set-up, shared by the later ones."""
+        from cuffguard.session.reach_cache import reach_key
+
+        self.wait()
+        assert self.grid is not None
+        key = reach_key(setup, self.grid.axes)
+        with self._reach_lock:
+            job = self._reach.get(key)
+            if job is None:  # a set-up's map is deterministic: a failed one is not tried again
+                job = self._reach[key] = ReachJob(setup, self.grid.axes)
+        return job
 
     def muscles(self) -> SolverMuscles:
         """A fresh muscle model for one session."""

@@ -35,6 +35,7 @@ from cuffguard.session.device_intake import MAX_DT_S, DeviceIntake
 from cuffguard.session.device_setup import SETUP_SOURCES
 from cuffguard.session.device_watch import LOST_GRACE_S, DeviceWatch
 from cuffguard.session.frames import FrameContext, board_message, sample_columns, sample_values, session_frame
+from cuffguard.session.robot_reach import PendingReach
 from cuffguard.store.samples import SampleRepository
 from cuffguard.store.sessions import SessionRepository
 
@@ -56,10 +57,11 @@ class SessionRunner:
                  hub: DeviceHub | None, sessions: SessionRepository, samples: SampleRepository,
                  setup: BraceGeometry | None, geometry: dict, rating_period_s: float = 60.0,
                  laptop: LaptopConfig | None = None, on_end: Callable[[SessionRunner], None] | None = None,
-                 camera: CameraStage | None = None) -> None:
+                 camera: CameraStage | None = None, reach: PendingReach | None = None) -> None:
         if mode != "laptop" and (hub is None or device_id is None):
             raise ValueError(f"a {mode} session needs a device")
         self.session_id, self.mode, self.device_id, self.pipe = session_id, mode, device_id, pipeline
+        self._reach = reach  # a robot's reach map still being computed: applied when it is ready
         self.hub, self.sessions, self.samples, self.setup = hub, sessions, samples, setup
         self._geometry, self.rating_period_s, self.on_end = geometry, rating_period_s, on_end
         self.laptop = laptop or LaptopConfig()
@@ -101,6 +103,11 @@ class SessionRunner:
         if source:  # robot sessions: whose set-up the angles use, as a key for the UI and as text
             detail["robot_setup_source"] = source
             detail["robot_setup"] = SETUP_SOURCES[source]
+        reach = self._geometry.get("robot_reach")
+        if reach:  # robot sessions: the share of the board's poses the robot can hold, or why unknown
+            detail["robot_reach_fraction"] = reach.get("reachable_fraction")
+            if reach.get("error"):
+                detail["robot_reach_error"] = reach["error"]
         if self.camera is not None and self.camera.calibration is not None:
             detail["camera"] = self.camera.calibration.to_json()
         self._event("start", detail)
@@ -191,6 +198,7 @@ class SessionRunner:
                 self._wake.clear()
                 self._apply_commands()
                 self._apply_inputs()
+                self._apply_reach()
                 sampled = self._drain_device()
                 now = time.monotonic()
                 if self.mode == "robot" and self.state == "running" and now - last_hb >= HEARTBEAT_S:
@@ -284,6 +292,13 @@ class SessionRunner:
         if self.mode == "robot":
             self._robot("heartbeat")
             self._robot("resume")
+
+    def _apply_reach(self) -> None:
+        detail = None if self._reach is None else self._reach.poll(self.pipe)
+        if detail is not None:
+            self._reach = None
+            self._geometry["robot_reach"] = detail
+            self._event("robot_reach", detail)
 
     def _apply_inputs(self) -> None:
         while self._inputs:

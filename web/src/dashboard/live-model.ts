@@ -22,6 +22,9 @@ export class LiveModel {
   /** Whose set-up a robot session's angles use, from its start event (kept: events scroll away):
    * the server's key ("session" | "robot" | "lab_defaults") and its text for the clinician. */
   readonly robotSetup = signal<{ source: string; text: string } | null>(null);
+  /** A robot session's board holds only the poses its robot can reach: the share of the grid it
+   * keeps, or why the server could not tell (then the board is not limited). From the start event. */
+  readonly robotReach = signal<{ fraction: number | null; error: string | null } | null>(null);
   private readonly t: number[] = [];
   private readonly series: number[][];
   private socket: LiveSocket<LiveMessage> | null = null;
@@ -71,10 +74,20 @@ export class LiveModel {
   }
 
   private note(e: SessionEvent | EventMsg): void {
-    if (e.kind !== "start") return;
     const detail = (e.detail ?? {}) as Record<string, unknown>;
+    if (e.kind === "robot_reach") {  // a new set-up's map arrives a few seconds after the start
+      this.reach(detail["reachable_fraction"], detail["error"]);
+      return;
+    }
+    if (e.kind !== "start") return;
     const source = detail["robot_setup_source"], text = detail["robot_setup"];
     if (typeof source === "string" && typeof text === "string") this.robotSetup.value = { source, text };
+    if ("robot_reach_fraction" in detail) this.reach(detail["robot_reach_fraction"], detail["robot_reach_error"]);
+  }
+
+  private reach(fraction: unknown, error: unknown): void {
+    this.robotReach.value = { fraction: typeof fraction === "number" ? fraction : null,
+                              error: typeof error === "string" ? error : null };
   }
 
   private append(f: SessionFrame): void {

@@ -125,6 +125,7 @@ def create_session(body: SessionIn, request: Request, user: CurrentUserDep, db: 
                                        user.id)
     AuditRepository(db).record(user.id, "session.created", patient_id=patient.id, session_id=rec.id,
                                client=client_address(request))
+    _sessions(request).prepare(rec, patient)  # a new robot set-up's reach map starts computing now
     return rec.to_api()
 
 

@@ -38,7 +38,9 @@ function Controls({ id, state, onError, onState }: { id: number; state: string; 
   );
 }
 
-function Facts({ s, f, patient }: { s: Session; f: SessionFrame | null; patient: Patient | null }) {
+function Facts({ s, f, patient, reach }: {
+  s: Session; f: SessionFrame | null; patient: Patient | null; reach: number | null;
+}) {
   const targets = f?.targets ?? s.targets;
   const online = f ? f.device_online : null;
   const rows: [string, preact.ComponentChildren][] = [
@@ -55,6 +57,7 @@ function Facts({ s, f, patient }: { s: Session; f: SessionFrame | null; patient:
     ["Score", f ? f.score.toFixed(0) : "–"],
     ["Solver failures", String(f?.solver_failures ?? s.solver_failures)],
   ];
+  if (reach !== null) rows.push(["Robot reach", `${Math.round(reach * 100)} % of the poses`]);
   return <dl class="facts">{rows.map(([k, v]) => <><dt>{k}</dt><dd>{v}</dd></>)}</dl>;
 }
 
@@ -124,10 +127,14 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           angles use the lab's default placement and brace mount; if the robot is set up otherwise, stop the
           session and give the set-up in the session or the robot's configuration.</div>
       )}
+      {model.robotReach.value?.error && (
+        <div class="device-alert" role="alert" id="reach-alert">The board is not limited to what the robot can
+          reach ({model.robotReach.value.error}): it may offer poses the robot cannot take the arm to.</div>
+      )}
       <div class="live-grid">
         <aside class="card side" aria-labelledby="session-h">
           <h1 id="session-h" class="card-title">Session #{session.id} · <span class={`state state-${state}`}>{label(state)}</span></h1>
-          <Facts s={session} f={f} patient={patient} />
+          <Facts s={session} f={f} patient={patient} reach={model.robotReach.value?.fraction ?? null} />
           <Controls id={session.id} state={state} onError={(e) => (actionError.value = e)}
                     onState={(st) => (answered.value = { state: st, seq: model.frame.get()?.seq ?? -1 })} />
           {actionError.value && <p class="error" role="alert">{actionError.value}</p>}
