@@ -132,8 +132,7 @@ def test_a_session_starts_on_the_whole_grid_and_is_limited_when_the_map_arrives(
     job.result, job.key = ReachGrid(allowed, 5), "k"
     job.done.set()
     detail = pending.poll(pipe)
-    assert detail == {"reachable_fraction": round(float(allowed.mean()), 4),
-                      "key": "k", "evaluated_poses": 5}
+    assert detail == {"reachable_fraction": round(float(allowed.mean()), 4), "evaluated_poses": 5, "map": "k"}
     assert pending.poll(pipe) is None  # once
     # The next balance updates the board at once, whatever its period, and offers only reachable poses.
     assert pipe.balance(pipe.q, 0.01)

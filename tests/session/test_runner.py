@@ -137,3 +137,29 @@ def test_unfinished_sessions_become_interrupted_and_keep_their_samples(db, grid,
     assert samples.count(rec.id) >= kept and samples.events(rec.id)[-1]["kind"] == "interrupted"
     runner.state = "interrupted"
     runner.thread.join(5)
+
+
+def test_a_session_that_gets_nowhere_raises_the_no_progress_alert_and_a_gain_clears_it(db, grid, params) -> None:
+    from cuffguard.game.progress import ProgressConfig
+
+    runner, _, samples = _runner(db, make_pipeline(grid, params, targets=0.2),
+                                 progress=ProgressConfig(window_s=1.0, min_rise=0.002))
+
+    def kinds() -> list[str]:
+        return [e["kind"] for e in runner.events_since(0)[0]]
+
+    runner.start()
+    try:
+        runner.submit({"type": "pointer", "xy": [0.0, 0.0]})  # the arm down: nothing loads
+        wait_for(lambda: "no_progress" in kinds(), timeout_s=20, what="the no-progress alert")
+        assert runner.state == "running"  # an alert for the clinician, not a stop
+        runner.submit({"type": "pointer", "xy": [0.4, 1.3]})  # toward the loading poses
+        wait_for(lambda: "progress" in kinds(), timeout_s=20, what="progress again")
+    finally:
+        runner.request("stop")
+        runner.thread.join(5)
+    stored = [e["kind"] for e in samples.events(runner.session_id)]
+    assert stored.index("no_progress") < stored.index("progress")
+    event_schema = _schema("ws_event")
+    for ev in runner.events_since(0)[0]:
+        jsonschema.validate({"type": "event", **ev}, event_schema)

@@ -151,7 +151,7 @@ export interface WsEvent {
   type: "event";
   /** session time [s] */
   t_s: number;
-  kind: "start" | "pause" | "resume" | "layer_change" | "bonus" | "enemy_hit" | "device_lost" | "device_back" | "camera_gap" | "robot_reach" | "rating_prompt" | "rating" | "safety_stop" | "end" | "interrupted";
+  kind: "start" | "pause" | "resume" | "layer_change" | "bonus" | "enemy_hit" | "device_lost" | "device_back" | "camera_gap" | "robot_reach" | "no_progress" | "progress" | "rating_prompt" | "rating" | "safety_stop" | "end" | "interrupted";
   /** kind-specific details */
   detail: Record<string, unknown>;
 }

@@ -30,6 +30,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate-hz", type=float, default=200.0, help="adapter publish rate to ask for (default 200)")
     parser.add_argument("--no-reach", action="store_true",
                         help="skip the reachability of the thesis test poses with the default placement")
+    parser.add_argument("--reach-map", action="store_true",
+                        help="also time the default set-up's reach map over the balancer's 5° grid (≈ 20 s; "
+                             "what a robot session with a new set-up waits for, docs/kuka-sim.md)")
 
 
 def _reach() -> dict:
@@ -60,6 +63,22 @@ def _reach() -> dict:
         other = reachability(r_bp, p_bp, cfg.geometry.humerus_m, poses, tool=place.tool(), gravity_base=g_b)
         out[f"reachable_fraction_{name}_placement"] = round(other.fraction, 4)
     return out
+
+
+def _reach_map() -> dict:
+    """Wall time of :func:`cuffguard.robotsim.reach_grid.reach_grid` for the default set-up on the 5° grid
+    (the default refinement stride), with the poses it evaluated and the fraction it calls reachable."""
+    import numpy as np
+
+    from cuffguard.control.fatigue_grid import GridAxes
+    from cuffguard.robotsim.config import SimConfig
+    from cuffguard.robotsim.reach_grid import reach_grid
+
+    axes = GridAxes.thesis(np.deg2rad(5.0))
+    t0 = time.perf_counter()
+    rg = reach_grid(axes, SimConfig().geometry)
+    return {"reach_map_s": round(time.perf_counter() - t0, 2), "reach_map_evaluated": rg.evaluated,
+            "reach_map_poses": int(np.prod(axes.shape)), "reach_map_fraction": round(rg.fraction, 4)}
 
 
 def _sim_speed(sim_s: float, repeats: int) -> dict:
@@ -154,4 +173,6 @@ def run(args: argparse.Namespace) -> dict:
         result.update(_publish_rate(args.publish_s, args.rate_hz))
     if not getattr(args, "no_reach", False):
         result.update(_reach())
+    if getattr(args, "reach_map", False):
+        result.update(_reach_map())
     return result

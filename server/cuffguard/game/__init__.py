@@ -1,1 +1,2 @@
-"""The fatigue-adaptive game (pure): rules, both versions, overshoot, simulated players, campaigns."""
+"""The fatigue-adaptive game (pure): rules, both versions, overshoot, the progress watch, simulated players,
+campaigns."""

@@ -1,2 +1,2 @@
-"""Server-side runtime: the device hub (which devices are there, their latest state) and, later, the
-per-session pipeline that wires the core together."""
+"""Server-side runtime: the device hub (which devices are there, their latest state), the shared models
+(force grid, robot reach maps) and one runner thread per live session on the core's pipeline."""

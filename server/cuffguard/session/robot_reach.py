@@ -35,8 +35,9 @@ class PendingReach:
                         self.job.error)
             return {"reachable_fraction": None, "error": self.job.error}
         pipe.restrict(result.reachable)
-        return {"reachable_fraction": round(result.fraction, 4), "key": self.job.key,
-                "evaluated_poses": result.evaluated}
+        # "map": the cache file's name (robot-reach-<map>.npz), enough to tell set-ups apart in a review
+        return {"reachable_fraction": round(result.fraction, 4), "evaluated_poses": result.evaluated,
+                "map": (self.job.key or "")[:24]}
 
 
 __all__ = ["PendingReach"]

@@ -29,6 +29,7 @@ from cuffguard.biomech.robot_angles import BraceGeometry
 from cuffguard.bus.messages import PoseIntent, RobotCmd
 from cuffguard.game.laptop import LaptopConfig, step_dot
 from cuffguard.game.pipeline import Pipeline
+from cuffguard.game.progress import ProgressConfig, ProgressWatch
 from cuffguard.session.camera_stage import CameraStage
 from cuffguard.session.device_hub import DeviceHub, Subscription
 from cuffguard.session.device_intake import MAX_DT_S, DeviceIntake
@@ -57,11 +58,13 @@ class SessionRunner:
                  hub: DeviceHub | None, sessions: SessionRepository, samples: SampleRepository,
                  setup: BraceGeometry | None, geometry: dict, rating_period_s: float = 60.0,
                  laptop: LaptopConfig | None = None, on_end: Callable[[SessionRunner], None] | None = None,
-                 camera: CameraStage | None = None, reach: PendingReach | None = None) -> None:
+                 camera: CameraStage | None = None, reach: PendingReach | None = None,
+                 progress: ProgressConfig | None = None) -> None:
         if mode != "laptop" and (hub is None or device_id is None):
             raise ValueError(f"a {mode} session needs a device")
         self.session_id, self.mode, self.device_id, self.pipe = session_id, mode, device_id, pipeline
         self._reach = reach  # a robot's reach map still being computed: applied when it is ready
+        self._progress = ProgressWatch(progress or ProgressConfig())  # "no progress" alert for the clinician
         self.hub, self.sessions, self.samples, self.setup = hub, sessions, samples, setup
         self._geometry, self.rating_period_s, self.on_end = geometry, rating_period_s, on_end
         self.laptop = laptop or LaptopConfig()
@@ -374,6 +377,8 @@ class SessionRunner:
                 self._event(kind, detail)
             if pipe.layer != layer_before:
                 self._event("layer_change", {"layer": pipe.layer})
+            for kind, detail in self._progress.update(pipe.t_s, pipe.levels, pipe.targets):
+                self._event(kind, detail)
             if pipe.t_s >= self._next_rating_t and not self._rating_due:
                 self._rating_due = True
                 self._next_rating_t = pipe.t_s + self.rating_period_s

@@ -25,6 +25,10 @@ export class LiveModel {
   /** A robot session's board holds only the poses its robot can reach: the share of the grid it
    * keeps, or why the server could not tell (then the board is not limited). From the start event. */
   readonly robotReach = signal<{ fraction: number | null; error: string | null } | null>(null);
+  /** Since when [s of session time] no group below its target has gained fatigue (the server's
+   * `no_progress` event), until its `progress` event; null while the session gets somewhere. */
+  readonly stalledSince = signal<number | null>(null);
+  private stallEventT = -Infinity;  // events reach note() from the socket and the REST backfill: newest wins
   private readonly t: number[] = [];
   private readonly series: number[][];
   private socket: LiveSocket<LiveMessage> | null = null;
@@ -75,6 +79,12 @@ export class LiveModel {
 
   private note(e: SessionEvent | EventMsg): void {
     const detail = (e.detail ?? {}) as Record<string, unknown>;
+    if ((e.kind === "no_progress" || e.kind === "progress") && e.t_s >= this.stallEventT) {
+      this.stallEventT = e.t_s;
+      const since = detail["since_t_s"];
+      this.stalledSince.value = e.kind === "no_progress" && typeof since === "number" ? since : null;
+      return;
+    }
     if (e.kind === "robot_reach") {  // a new set-up's map arrives a few seconds after the start
       this.reach(detail["reachable_fraction"], detail["error"]);
       return;

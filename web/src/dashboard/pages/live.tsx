@@ -127,6 +127,11 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           angles use the lab's default placement and brace mount; if the robot is set up otherwise, stop the
           session and give the set-up in the session or the robot's configuration.</div>
       )}
+      {model.stalledSince.value !== null && state === "running" && (
+        <div class="device-alert" role="alert" id="progress-alert">No progress since {clock(model.stalledSince.value)}:
+          neither muscle group below its target has gained fatigue for a while. The patient may have stopped,
+          stay off the purple areas or be unable to get to them; check on them, or stop the session.</div>
+      )}
       {model.robotReach.value?.error && (
         <div class="device-alert" role="alert" id="reach-alert">The board is not limited to what the robot can
           reach ({model.robotReach.value.error}): it may offer poses the robot cannot take the arm to.</div>
