@@ -23,11 +23,12 @@ test: setup chromium
 
 setup: $(STAMP) web/dist/index.html var/cache/.grids
 
-# The balancer's static force grids (the server's 5° one, the tests' 15° one), built once into
-# var/cache so that no first session waits for them; rebuilt when the solver's code changes.
-var/cache/.grids: $(STAMP) $(shell find server/cuffguard/muscles server/cuffguard/session/grid_cache.py -name '*.py')
-	$(BIN)/cuffguard muscles build-grid --resolution-deg 5
-	$(BIN)/cuffguard muscles build-grid --resolution-deg 15
+# The balancer's static force grids (the server's 5° one, the tests' 15° one) and the simulated KUKA's
+# reach maps over them, built once into var/cache so that no first session waits for them; rebuilt
+# (found again when nothing they depend on changed) when the solver's or the robot model's code changes.
+var/cache/.grids: $(STAMP) $(shell find server/cuffguard/muscles server/cuffguard/session/grid_cache.py server/cuffguard/session/reach_cache.py server/cuffguard/robotsim -name '*.py')
+	$(BIN)/cuffguard muscles build-grid --resolution-deg 5 --robot-reach
+	$(BIN)/cuffguard muscles build-grid --resolution-deg 15 --robot-reach
 	touch $@
 
 $(BIN)/python:

@@ -47,3 +47,5 @@ def test_build_grid_fills_the_cache_once_and_refuses_a_bad_step(tmp_path, monkey
     assert files[0].stat().st_mtime_ns == stamp
     assert main(["muscles", "build-grid", "--resolution-deg", "0"]) == 2
     assert "resolution" in capsys.readouterr().err
+    assert main(["muscles", "build-grid", "--resolution-deg", "30", "--robot-reach"]) == 0
+    assert len(list(tmp_path.glob("robot-reach-*.npz"))) == 1 and "robot reach map" in capsys.readouterr().out

@@ -53,6 +53,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "first session does not wait for it")
     g.add_argument("--resolution-deg", type=float, default=None,
                    help="grid step [deg] (default: $CUFFGUARD_GRID_RESOLUTION_DEG or 5, as the server)")
+    g.add_argument("--robot-reach", action="store_true",
+                   help="also store the simulated KUKA's default set-up's reach map over that grid (≈ 15 s at 5°), "
+                        "so its first robot session's board is limited to the reach from the start")
     g.set_defaults(func=_build_grid)
 
     c = cmds.add_parser("compare-peer", help="our RMR solver against the lab's peer solver at random static poses "
@@ -116,8 +119,16 @@ def _build_grid(args: argparse.Namespace) -> int:
             else float(os.environ.get("CUFFGUARD_GRID_RESOLUTION_DEG", "5")))
     if not 0.5 <= step <= 45.0:
         raise ValueError(f"--resolution-deg must lie in [0.5, 45], got {step}")
-    _, key = load_or_build_grid(GridAxes.thesis(np.deg2rad(step)), progress=sys.stderr.isatty())
+    axes = GridAxes.thesis(np.deg2rad(step))
+    _, key = load_or_build_grid(axes, progress=sys.stderr.isatty())
     print(f"static force grid {key[:16]} ({step:g}°) ready in {cache_dir()}")
+    if args.robot_reach:
+        from cuffguard.robotsim.config import SimConfig
+        from cuffguard.session.reach_cache import load_or_build_reach
+
+        reach, rkey = load_or_build_reach(SimConfig().geometry, axes)
+        print(f"robot reach map {rkey[:16]} ({step:g}°, kuka-sim's default set-up: {reach.fraction:.1%} "
+              f"reachable) ready in {cache_dir()}")
     return 0
 
 
