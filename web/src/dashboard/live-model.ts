@@ -23,7 +23,8 @@ export class LiveModel {
    * the server's key ("session" | "robot" | "lab_defaults") and its text for the clinician. */
   readonly robotSetup = signal<{ source: string; text: string } | null>(null);
   /** A robot session's board holds only the poses its robot can reach: the share of the grid it
-   * keeps, or why the server could not tell (then the board is not limited). From the start event. */
+   * keeps, or why the server could not tell (then the board is not limited). From the start event, or
+   * the `robot_reach` event when the set-up's map was still being computed at the start. */
   readonly robotReach = signal<{ fraction: number | null; error: string | null } | null>(null);
   /** Since when [s of session time] no group below its target has gained fatigue (the server's
    * `no_progress` event), until its `progress` event; null while the session gets somewhere. */
