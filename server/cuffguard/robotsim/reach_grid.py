@@ -8,10 +8,10 @@ margin, no link through the patient, 100 N force margin). That costs ≈ 3 ms a 
 35 000 poses of the 5° grid, so it evaluates a coarse lattice and refines only where it changes:
 :func:`refine_mask` evaluates every ``stride``-th pose along each axis, fills each box of that lattice
 whose eight corners agree, and halves the others until every pose of a disagreeing box is evaluated.
-On the default set-up and 5° grid, stride 4 evaluates 8.6 % of the poses (≈ 9 s) and disagrees with
-the exhaustive map at 1 of 34 650 cells (measured 2026-12-17; ``docs/kuka-sim.md``, "The board and the
-robot's reach"). A pocket smaller than a lattice box with agreeing corners is missed: the robot's
-reach is a smooth set at that scale.
+On the default set-up and 5° grid, stride 4 evaluates 8.6 % of the poses (15–17 s: the poses near the
+reach's boundary cost the most) and disagrees with the exhaustive map (95 s) at 1 of 34 650 cells
+(measured 2026-12-17; ``docs/kuka-sim.md``, "The board and the robot's reach"). A pocket smaller than
+a lattice box whose corners agree would be missed; at that scale the reach measured here has none.
 Units: rad, m.
 """
 
