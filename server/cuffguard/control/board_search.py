@@ -111,10 +111,11 @@ def search(f: Frame, reach: Mask | None) -> BalancerOutput | None:
     """The first playable board over the widening steps (rules 1–3), trips restricted to ``reach``
     where it meets the candidates (rule 5) and priced (rule 6); None when nothing fits."""
     tol, margin = f.config.tolerance, f.config.margin
+    failed: set[tuple[bytes, float, float]] = set()  # rest boards already tried in this search, in vain
     for widened in range(f.config.max_widen + 1):
         out = _ratio_board(f, reach, widened, tol, margin) if f.overshoot is not None else None
         if out is None:
-            out = _rest_board(f, reach, widened, margin)
+            out = _rest_board(f, reach, widened, margin, failed)
         if out is not None:
             return out
         tol *= f.config.widen_factor
@@ -146,7 +147,8 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
     return None
 
 
-def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> BalancerOutput | None:
+def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
+                failed: set[tuple[bytes, float, float]] | None = None) -> BalancerOutput | None:
     """Rule 2: m is done, or no pose brings both in together: m rests (robustly) while n progresses;
     n must not cross too fast either: within ``guard_s`` while m still needs, within the finish guard
     (rule 9: the player's reaction, at least one fatigue sample) once m is done and n's crossing ends the game."""
@@ -163,13 +165,21 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float) -> Ba
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
     n_allow = z[f.n] + margin if z[f.m] > 0 else np.inf  # once m is done, n's crossing ends the game
-    rest = _kept_near(rest, f.near_handover, cfg.min_cells)  # rule 10: n's last approach next to m's board
-    for cells, labels in _candidates(f, (n_allow, max(z[f.m], 0.0) + rest_margin), rest, reach):
+    rest = _restricted(f, _kept_near(rest, f.near_handover, cfg.min_cells), reach)  # rule 10, then rule 5
+    allowances = (n_allow, max(z[f.m], 0.0) + rest_margin)
+    # Once m is done the widening often leaves this board unchanged within the safe cells: the same mask
+    # and allowances fail the same way, so they are not labelled and priced again (≈ 1 ms a step).
+    key = (np.packbits(rest).tobytes(), *allowances)
+    if failed is not None and key in failed:
+        return None
+    for cells, labels in _candidates(f, allowances, rest, None):
         out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode=mode,
                      needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),
                      game_over=False)
         if playable(out, cfg):
             return out
+    if failed is not None:
+        failed.add(key)
     return None
 
 
@@ -196,16 +206,22 @@ def _kept_near(mask: Mask, near: Mask | None, min_cells: int) -> Mask:
     return mask & near
 
 
+def _restricted(f: Frame, mask: Mask, reach: Mask | None) -> Mask:
+    """Rule 5: ``mask``'s part in ``reach`` when they meet. The region the player stands in needs no trip:
+    it stays whole (rule 3) even where it leaves the safe cells, else the board shrinks from under the
+    player and sends them on a trip elsewhere."""
+    if reach is None or not (mask & reach).any():
+        return mask
+    return (mask & reach) | (region_at(mask, f.anchor) if f.anchor is not None else False)
+
+
 def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[Candidate]:
     """The masks to try, best first, each with its labelling when known: ``mask`` (its part in
     ``reach`` if there is one), priced by rule 6 — a safe waypoint when every direct trip is dear and
     a waypoint is cheaper, then the affordable trips, then all of it. ``allowances`` [-] are n's and
     m's. The affordable regions are whole regions of ``mask``, so one labelling serves both (labelling
     is most of an end-game update's cost)."""
-    if reach is not None and (mask & reach).any():
-        # The region the player stands in needs no trip: it stays whole (rule 3) even where it leaves the
-        # safe cells, else the board shrinks from under the player and sends them on a trip elsewhere.
-        mask = (mask & reach) | (region_at(mask, f.anchor) if f.anchor is not None else False)
+    mask = _restricted(f, mask, reach)
     cfg = f.config
     if f.trips is None or f.anchor is None or not cfg.priced_trips:
         return [(mask, None)]
