@@ -113,6 +113,7 @@ def test_a_restricted_grid_keeps_the_forces_of_the_poses_it_takes_away(grid) -> 
     np.testing.assert_array_equal(r.forces_n, grid.forces_n)
     twice = r.restricted(np.ones(grid.axes.shape, dtype=bool))
     assert not twice.valid.any()  # restrictions add up
+    np.testing.assert_array_equal(twice.forces_n, grid.forces_n)  # and still keep the forces
 
 
 def test_a_session_starts_on_the_whole_grid_and_is_limited_when_the_map_arrives(grid, params) -> None:

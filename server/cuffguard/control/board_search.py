@@ -138,7 +138,7 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
         return None
     band = _kept_near(band, f.near_rest, cfg.min_cells)  # rule 8: m's last approach next to where it will rest
     values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
-    for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), band, reach):
+    for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), _restricted(f, band, reach)):
         out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode="ratio",
                      needs=f.n, ratio=f.ratio, threshold=bound, widened=widened, levels=dict(f.levels),
                      game_over=False)
@@ -148,7 +148,7 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
 
 
 def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
-                failed: set[tuple[bytes, float, float]] | None = None) -> BalancerOutput | None:
+                failed: set[tuple[bytes, float, float]]) -> BalancerOutput | None:
     """Rule 2: m is done, or no pose brings both in together: m rests (robustly) while n progresses;
     n must not cross too fast either: within ``guard_s`` while m still needs, within the finish guard
     (rule 9: the player's reaction, at least one fatigue sample) once m is done and n's crossing ends the game."""
@@ -170,16 +170,15 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
     # Once m is done the widening often leaves this board unchanged within the safe cells: the same mask
     # and allowances fail the same way, so they are not labelled and priced again (≈ 1 ms a step).
     key = (np.packbits(rest).tobytes(), *allowances)
-    if failed is not None and key in failed:
+    if key in failed:
         return None
-    for cells, labels in _candidates(f, allowances, rest, None):
+    for cells, labels in _candidates(f, allowances, rest):
         out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode=mode,
                      needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),
                      game_over=False)
         if playable(out, cfg):
             return out
-    if failed is not None:
-        failed.add(key)
+    failed.add(key)
     return None
 
 
@@ -215,13 +214,12 @@ def _restricted(f: Frame, mask: Mask, reach: Mask | None) -> Mask:
     return (mask & reach) | (region_at(mask, f.anchor) if f.anchor is not None else False)
 
 
-def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask, reach: Mask | None) -> list[Candidate]:
-    """The masks to try, best first, each with its labelling when known: ``mask`` (its part in
-    ``reach`` if there is one), priced by rule 6 — a safe waypoint when every direct trip is dear and
-    a waypoint is cheaper, then the affordable trips, then all of it. ``allowances`` [-] are n's and
-    m's. The affordable regions are whole regions of ``mask``, so one labelling serves both (labelling
-    is most of an end-game update's cost)."""
-    mask = _restricted(f, mask, reach)
+def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask) -> list[Candidate]:
+    """The masks to try, best first, each with its labelling when known: ``mask`` (already
+    :func:`_restricted` to the safe trips), priced by rule 6 — a safe waypoint when every direct trip is
+    dear and a waypoint is cheaper, then the affordable trips, then all of it. ``allowances`` [-] are n's
+    and m's. The affordable regions are whole regions of ``mask``, so one labelling serves both
+    (labelling is most of an end-game update's cost)."""
     cfg = f.config
     if f.trips is None or f.anchor is None or not cfg.priced_trips:
         return [(mask, None)]

@@ -116,6 +116,7 @@ class StaticForceGrid:
     groups: Mapping[str, tuple[str, ...]]
     allowed: NDArray[np.bool_] | None = field(default=None, repr=False)
     members: dict[str, NDArray[np.intp]] = field(init=False, repr=False)
+    solved: NDArray[np.bool_] = field(init=False, repr=False)
     valid: NDArray[np.bool_] = field(init=False, repr=False)
     bundle_major: NDArray[np.float64] = field(init=False, repr=False)
 
@@ -133,9 +134,9 @@ class StaticForceGrid:
             members[group] = np.array([self.names.index(b) for b in bundles], dtype=np.intp)
         # Failed solves arrive as NaN: such poses are marked invalid (the balancer never allows them)
         # and carry zero force so the rate arithmetic stays finite.
-        valid = np.all(np.isfinite(f), axis=-1)
-        if self.allowed is not None:
-            valid &= _checked_allowed(self.allowed, self.axes.shape)
+        solved = np.all(np.isfinite(f), axis=-1)
+        valid = solved if self.allowed is None else solved & _checked_allowed(self.allowed, self.axes.shape)
+        object.__setattr__(self, "solved", solved)
         object.__setattr__(self, "valid", valid)
         object.__setattr__(self, "forces_n", np.where(np.isfinite(f), f, 0.0))
         # (n_bundles, n_ar, n_se, n_pe) contiguous copy: the hot loop reads one bundle at a time.
@@ -150,7 +151,7 @@ class StaticForceGrid:
     def restricted(self, allowed: NDArray[np.bool_]) -> StaticForceGrid:
         """The same grid with the poses where ``allowed`` (shape :attr:`GridAxes.shape`) is False marked
         invalid too, e.g. those a robot set-up cannot reach: the balancer never offers an invalid pose."""
-        forces = np.where(self.valid[..., None], self.forces_n, np.nan)  # failed solves stay failed
+        forces = np.where(self.solved[..., None], self.forces_n, np.nan)  # failed solves stay failed
         allowed = _checked_allowed(allowed, self.axes.shape)
         if self.allowed is not None:
             allowed = allowed & self.allowed

@@ -44,15 +44,21 @@ def grid_key(table_hash: str, axes: GridAxes, groups: Mapping[str, tuple[str, ..
     return h.hexdigest()
 
 
-def _save(path: pathlib.Path, grid: StaticForceGrid, key: str) -> None:
+def save_npz(path: pathlib.Path, **arrays: np.ndarray) -> None:
+    """Write a compressed ``.npz`` cache file atomically: readers (parallel workers, other servers) see
+    the old file or the whole new one, never half of it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    forces = np.where(grid.valid[..., None], grid.forces_n, np.nan)
-    np.savez_compressed(tmp, plane_elv=grid.axes.plane_elv, shoulder_elv=grid.axes.shoulder_elv,
-                        axial_rot=grid.axes.axial_rot, forces_n=forces,
-                        meta=np.array(json.dumps({"format": FORMAT, "key": key, "names": list(grid.names),
-                                                  "groups": {g: list(b) for g, b in grid.groups.items()}})))
-    os.replace(tmp, path)  # atomic: parallel workers never read a half-written file
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+    np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]  # numpy's stub types allow_pickle among **kwds
+    os.replace(tmp, path)
+
+
+def _save(path: pathlib.Path, grid: StaticForceGrid, key: str) -> None:
+    forces = np.where(grid.solved[..., None], grid.forces_n, np.nan)
+    save_npz(path, plane_elv=grid.axes.plane_elv, shoulder_elv=grid.axes.shoulder_elv,
+             axial_rot=grid.axes.axial_rot, forces_n=forces,
+             meta=np.array(json.dumps({"format": FORMAT, "key": key, "names": list(grid.names),
+                                       "groups": {g: list(b) for g, b in grid.groups.items()}})))
 
 
 def _load(path: pathlib.Path, key: str) -> StaticForceGrid | None:

@@ -18,7 +18,7 @@ from cuffguard.game.pipeline import Pipeline, PipelineConfig
 from cuffguard.game.rules import GameConfig
 from cuffguard.session.camera_stage import camera_stage_for
 from cuffguard.session.config import SessionConfig
-from cuffguard.session.device_hub import DeviceHub
+from cuffguard.session.device_hub import DeviceHub, DeviceState
 from cuffguard.session.device_setup import reported_setup, robot_setup, setup_json, setup_source
 from cuffguard.session.models import ModelStore
 from cuffguard.session.robot_reach import PendingReach
@@ -81,32 +81,25 @@ class SessionManager:
             self.sessions.update(record.id, models=dict(self.models.versions))
         grid, params = self.models.grid, self.models.params
         assert grid is not None and params is not None
-        setup, reported = self._robot_setup(record, cfg, patient)
+        device = self._device(record)
+        setup, reported = self._robot_setup(record, cfg, patient, device)
         game = GameConfig(version=cfg.version, safety_margin=cfg.margin, max_duration_s=cfg.max_duration_s)
         seed = cfg.seed if cfg.seed is not None else record.id
         pipe = Pipeline(grid, params, cfg.targets, self.models.muscles(),
                         PipelineConfig(balancer=cfg.balancer, game=game), np.random.default_rng(seed))
         upper_arm = getattr(patient, "upper_arm_m", None)
-        device = None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
         geometry = {"side": getattr(patient, "side", None), "upper_arm_m": upper_arm,
                     "forearm_m": getattr(patient, "forearm_m", None), "hand_m": getattr(patient, "hand_m", None),
                     "mass_kg": getattr(patient, "mass_kg", None), "sex": getattr(patient, "sex", None),
                     "robot_setup": None if setup is None else setup_json(setup),
                     "robot_setup_source": None if setup is None else setup_source(cfg.robot_setup, reported)}
-        # The board holds only the poses the robot can reach; a new set-up's map follows within seconds.
-        reach = None
-        if setup is not None:
-            reach = PendingReach(self.models.reach_job(setup), record.id)
-            reach.job.done.wait(self.reach_wait_s)  # a stored map loads in milliseconds
-            if (applied := reach.poll(pipe)) is not None:
-                geometry["robot_reach"], reach = applied, None  # limited before the first board
+        reach = None if setup is None else self._limit_to_reach(record.id, setup, pipe, geometry)
         camera = camera_stage_for(self.db, record.mode, getattr(device, "kind", None), patient, record.config)
         if camera is not None and camera.calibration is not None:
             geometry["camera"] = camera.calibration.to_json()
         runner = SessionRunner(record.id, record.mode, record.device_id, pipe, hub=self.hub, sessions=self.sessions,
                                samples=self.samples, setup=setup, geometry=geometry,
-                               rating_period_s=cfg.rating_period_s, camera=camera,
-                               reach=reach)
+                               rating_period_s=cfg.rating_period_s, camera=camera, reach=reach)
         with self._lock:
             self._runners[record.id] = runner
         runner.start()
@@ -117,22 +110,37 @@ class SessionManager:
         if record.mode != "robot" or self.models.error is not None:
             return
         try:
-            setup, _ = self._robot_setup(record, SessionConfig.from_json(record.config), patient)
+            setup, _ = self._robot_setup(record, SessionConfig.from_json(record.config), patient,
+                                         self._device(record))
             if setup is not None and self.models.wait(0):  # still loading: start will ask for it
                 self.models.reach_job(setup)
         except (ValueError, RuntimeError) as exc:  # start reports it; nothing to prepare
             log.info("session %s: nothing prepared: %s", record.id, exc)
 
-    def _robot_setup(self, record: SessionRecord, cfg: SessionConfig,
-                     patient: object | None) -> tuple[BraceGeometry | None, dict]:
+    def _device(self, record: SessionRecord) -> DeviceState | None:
+        return None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
+
+    @staticmethod
+    def _robot_setup(record: SessionRecord, cfg: SessionConfig, patient: object | None,
+                     device: DeviceState | None) -> tuple[BraceGeometry | None, dict]:
         """A robot session's set-up and what its device reported: the session's own set-up wins over
         the device's, which wins over the lab defaults."""
         if record.mode != "robot":
             return None, {}
-        device = None if self.hub is None or record.device_id is None else self.hub.latest(record.device_id)
         reported = reported_setup(device)
         overrides = {**reported, **(cfg.robot_setup or {})}
         return robot_setup(overrides, getattr(patient, "upper_arm_m", None)), reported
+
+    def _limit_to_reach(self, session_id: int, setup: BraceGeometry, pipe: Pipeline,
+                        geometry: dict) -> PendingReach | None:
+        """The board holds only the poses the robot can reach: a stored map limits ``pipe`` now (and goes
+        into ``geometry``); a new set-up's map is returned pending, for the runner to apply when ready."""
+        reach = PendingReach(self.models.reach_job(setup), session_id)
+        reach.job.done.wait(self.reach_wait_s)  # a stored map loads in milliseconds
+        if (applied := reach.poll(pipe)) is None:
+            return reach
+        geometry["robot_reach"] = applied
+        return None
 
     def close(self, timeout_s: float = 5.0) -> None:
         """End every live session as ``interrupted`` (server shutdown) and wait for the threads."""

@@ -23,7 +23,7 @@ from cuffguard.control.fatigue_grid import GridAxes
 from cuffguard.robotsim.reach import FORCE_MARGIN_N
 from cuffguard.robotsim.reach_grid import DEFAULT_STRIDE, ReachGrid, reach_grid
 from cuffguard.session.device_setup import SETUP_FIELDS
-from cuffguard.session.grid_cache import cache_dir
+from cuffguard.session.grid_cache import cache_dir, save_npz
 
 #: /1: reach.reachability's criterion (IK, 5° joint margin, body and arm collision, 100 N) refined from
 #: a lattice; bump when that criterion or the iiwa model changes.
@@ -59,11 +59,8 @@ def _load(path: pathlib.Path, key: str, shape: tuple[int, int, int]) -> ReachGri
 
 
 def _save(path: pathlib.Path, grid: ReachGrid, key: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-    np.savez_compressed(tmp, reachable=grid.reachable,
-                        meta=np.array(json.dumps({"format": FORMAT, "key": key, "evaluated": grid.evaluated})))
-    os.replace(tmp, path)  # readers see the old file or the whole new one, never half of it
+    save_npz(path, reachable=grid.reachable,
+             meta=np.array(json.dumps({"format": FORMAT, "key": key, "evaluated": grid.evaluated})))
 
 
 def load_or_build_reach(geometry: BraceGeometry, axes: GridAxes, directory: str | os.PathLike | None = None,
