@@ -41,7 +41,12 @@ export class LiveModel {
 
   start(backfill: boolean): void {
     api.get<SessionEvent[]>(`/sessions/${this.sessionId}/events`)
-      .then((ev) => { ev.forEach((e) => this.note(e)); this.events.value = [...ev, ...this.events.value].slice(-200); })
+      .then((ev) => {
+        ev.forEach((e) => this.note(e));
+        // The socket may already have sent some of these (it starts with the session's events so far).
+        const stored = new Set(ev.map(eventKey));
+        this.events.value = [...ev, ...this.events.value.filter((e) => !stored.has(eventKey(e)))].slice(-200);
+      })
       .catch(() => { /* shown via the socket's events */ });
     if (backfill) void this.backfill();
     this.socket = new LiveSocket<LiveMessage>(`/api/v1/sessions/${this.sessionId}/live`, {
@@ -72,7 +77,9 @@ export class LiveModel {
       this.boardMsg.put(m);
     } else if (m.type === "event") {
       this.note(m);
-      this.events.value = [...this.events.value, { t_s: m.t_s, kind: m.kind, detail: m.detail }].slice(-200);
+      const e = { t_s: m.t_s, kind: m.kind, detail: m.detail }, key = eventKey(e);
+      // The socket starts with the session's events so far, which the REST backfill may have brought.
+      if (!this.events.value.some((x) => eventKey(x) === key)) this.events.value = [...this.events.value, e].slice(-200);
     } else if (m.type === "error") {
       this.error.value = m.detail;
     }
@@ -158,6 +165,10 @@ export class LiveModel {
     return f ? { player_xy: f.player_xy, enemy_xy: f.enemy_xy, bonus_xy: f.bonus_xy, layer: f.layer,
                  n_layers: f.n_layers, score: f.score } : null;
   };
+}
+
+function eventKey(e: { t_s: number; kind: string; detail?: unknown }): string {
+  return JSON.stringify([e.t_s, e.kind, e.detail ?? null]);
 }
 
 export function eventText(e: SessionEvent | EventMsg): string {
