@@ -306,6 +306,8 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         page.wait_for_url(re.compile(rf"/sessions/{session_id}/report$"))
         page.get_by_role("heading", name="CuffGuard session report").wait_for()
         page.locator("figure.plot canvas").first.wait_for(timeout=20_000)
+        # The patient's record loads on its own request (until then the report names the patient "#id").
+        page.locator("main dd").filter(has_text=PATIENT["code"]).first.wait_for(timeout=20_000)
         assert PATIENT["code"] in page.locator("main").inner_text()
         page.emulate_media(media="print")
         shot(page, "report", full_page=True)
