@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 
 from cuffguard.biomech.robot_angles import BraceGeometry
-from cuffguard.control.fatigue_grid import GridAxes
+from cuffguard.control.fatigue_grid import GridAxes, build_static_grid
 from cuffguard.robotsim.config import SimConfig
 from cuffguard.robotsim.reach_grid import ReachGrid
-from cuffguard.session import reach_cache
+from cuffguard.session import models, reach_cache
 from cuffguard.session.models import ModelStore
+from tests.session.conftest import GROUPS, NAMES, field_forces
 
 AXES = GridAxes.thesis(np.deg2rad(30.0))
 
@@ -74,7 +75,8 @@ def test_the_store_computes_each_set_up_once_in_the_background(grid, monkeypatch
         release.wait(10)
         return ReachGrid(np.ones(axes.shape, dtype=bool), 7), "k"
 
-    monkeypatch.setattr(reach_cache, "load_or_build_reach", slow)
+    # the job would compute in a child process, where this test's stand-in does not exist: run it here
+    monkeypatch.setattr(models, "run_in_process", lambda fn, *a, **k: slow(*a, **k))
     store = _Store(grid)
     geom = SimConfig().geometry
     job = store.reach_job(geom)
@@ -83,6 +85,27 @@ def test_the_store_computes_each_set_up_once_in_the_background(grid, monkeypatch
     release.set()
     assert job.done.wait(10) and job.key == "k" and job.result is not None and job.result.evaluated == 7
     assert len(calls) == 1
+
+
+def test_a_map_not_yet_stored_is_computed_in_a_child_process_and_stored(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("CUFFGUARD_CACHE_DIR", str(tmp_path))
+
+    def not_here(*_a, **_k):
+        raise AssertionError("computed in the server's own process")
+
+    monkeypatch.setattr(reach_cache, "reach_grid", not_here)  # patched here only, not in a child
+    geom = SimConfig().geometry
+    job = _Store(build_static_grid(AXES, field_forces, NAMES, GROUPS)).reach_job(geom)
+    assert job.done.wait(120) and job.error is None and job.result is not None
+    assert job.result.reachable.shape == AXES.shape and 0.0 < job.result.fraction < 1.0
+    stored, key = reach_cache.cached_reach(geom, AXES)
+    assert key == job.key and stored is not None
+    np.testing.assert_array_equal(stored.reachable, job.result.reachable)
+    # stored now: the next store reads it in its own thread, without a child process
+    monkeypatch.setattr(models, "run_in_process", not_here)
+    again = _Store(build_static_grid(AXES, field_forces, NAMES, GROUPS)).reach_job(geom)
+    assert again.done.wait(10) and again.error is None and again.result is not None
+    np.testing.assert_array_equal(again.result.reachable, job.result.reachable)
 
 
 def test_a_set_up_the_robot_model_cannot_describe_ends_its_job_with_the_reason(grid, tmp_path, monkeypatch) -> None:

@@ -74,6 +74,34 @@ def _load(path: pathlib.Path, key: str) -> StaticForceGrid | None:
         return None
 
 
+def _locate(axes: GridAxes | None, table_path: str | os.PathLike | None, solver_options: object | None,
+            groups: Mapping[str, tuple[str, ...]] | None, directory: str | os.PathLike | None,
+            force: str) -> tuple[GridAxes, dict[str, tuple[str, ...]], object, str, pathlib.Path]:
+    """(axes, groups, options, key, cache path) of the grid these arguments describe."""
+    if force not in ("active", "total"):
+        raise ValueError(f"force must be 'active' or 'total', got {force!r}")
+    from cuffguard.modeltools.table_io import load_table
+    from cuffguard.muscles.groups import PROTECTED_GROUPS
+    from cuffguard.muscles.rmr import RMROptions
+
+    axes = axes or GridAxes.thesis()
+    groups = dict(groups or PROTECTED_GROUPS)
+    options = solver_options or RMROptions()
+    table = load_table(table_path)
+    # The active grid keeps its key (existing caches stay valid); the total one gets its own.
+    key = grid_key(table.content_hash, axes, groups, repr(options) + ("" if force == "active" else "|total"))
+    path = pathlib.Path(directory) if directory is not None else cache_dir()
+    return axes, groups, options, key, path / f"force-grid-{key[:24]}.npz"
+
+
+def cached_grid(axes: GridAxes | None = None, directory: str | os.PathLike | None = None,
+                ) -> tuple[StaticForceGrid | None, str]:
+    """The default table's active-force grid over ``axes`` from the cache (None when it is not stored)
+    and its key."""
+    *_, key, path = _locate(axes, None, None, None, directory, "active")
+    return (_load(path, key) if path.exists() else None), key
+
+
 def load_or_build_grid(axes: GridAxes | None = None, table_path: str | os.PathLike | None = None,
                        solver_options: object | None = None, groups: Mapping[str, tuple[str, ...]] | None = None,
                        directory: str | os.PathLike | None = None,
@@ -84,21 +112,10 @@ def load_or_build_grid(axes: GridAxes | None = None, table_path: str | os.PathLi
     "total" (active + passive fibre force, the solver's muscle force as the thesis's Eq. 1 took it;
     for the thesis-literal comparison runs of ``simulate --fatigue-force total``).
     """
-    if force not in ("active", "total"):
-        raise ValueError(f"force must be 'active' or 'total', got {force!r}")
     from cuffguard.modeltools.defaults import load_default_solver
-    from cuffguard.modeltools.table_io import load_table
-    from cuffguard.muscles.groups import PROTECTED_GROUPS
-    from cuffguard.muscles.rmr import RMROptions, static_forces
+    from cuffguard.muscles.rmr import static_forces
 
-    axes = axes or GridAxes.thesis()
-    groups = dict(groups or PROTECTED_GROUPS)
-    options = solver_options or RMROptions()
-    table = load_table(table_path)
-    # The active grid keeps its key (existing caches stay valid); the total one gets its own.
-    key = grid_key(table.content_hash, axes, groups, repr(options) + ("" if force == "active" else "|total"))
-    path = pathlib.Path(directory) if directory is not None else cache_dir()
-    path = path / f"force-grid-{key[:24]}.npz"
+    axes, groups, options, key, path = _locate(axes, table_path, solver_options, groups, directory, force)
     cached = _load(path, key) if path.exists() else None
     if cached is not None:
         return cached, key

@@ -1,8 +1,9 @@
 """The models every session shares (static force grid, Peternel parameters, muscle table) and the
 per-session muscle model (a fresh RMR solver: it keeps warm-start and activation state).
 
-The grid is loaded from the cache or built once, in a background thread started with the server, so
-the first session does not wait on the HTTP request; :meth:`ModelStore.wait` blocks until it is ready.
+The grid is loaded from the cache, in a background thread started with the server, so the first session
+does not wait on the HTTP request (a grid not yet stored is built in a child process,
+:mod:`cuffguard.session.worker`); :meth:`ModelStore.wait` blocks until it is ready.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid
 from cuffguard.fatigue.muscle_groups import thesis_params
 from cuffguard.fatigue.peternel import PeternelParams
 from cuffguard.game.pipeline import MuscleSample
+from cuffguard.session.worker import run_in_process
 
 if TYPE_CHECKING:
     from cuffguard.biomech.robot_angles import BraceGeometry
@@ -47,7 +49,9 @@ class SolverMuscles:
 
 
 class ReachJob:
-    """One set-up's reach map, computed once in its own thread (it takes ≈ 10–20 s)."""
+    """One set-up's reach map: read from the cache, or computed once in a child process (it takes
+    ≈ 10–20 s of Python loops that would otherwise hold the GIL the running sessions need), waited for
+    in its own thread."""
 
     def __init__(self, setup: BraceGeometry, axes: GridAxes) -> None:
         self.done = threading.Event()
@@ -57,10 +61,12 @@ class ReachJob:
         threading.Thread(target=self._run, args=(setup, axes), name="robot-reach", daemon=True).start()
 
     def _run(self, setup: BraceGeometry, axes: GridAxes) -> None:
-        from cuffguard.session.reach_cache import load_or_build_reach
+        from cuffguard.session import reach_cache
 
         try:
-            self.result, self.key = load_or_build_reach(setup, axes)
+            self.result, self.key = reach_cache.cached_reach(setup, axes)
+            if self.result is None:
+                self.result, self.key = run_in_process(reach_cache.load_or_build_reach, setup, axes)
         except ValueError as exc:
             self.error = str(exc)
         except Exception as exc:  # reported to whoever waits
@@ -86,18 +92,20 @@ class ModelStore:
         self._reach_lock = threading.Lock()
 
     def start(self) -> None:
-        """Load (or build) the models in a background thread."""
-        if self._thread is None:
+        """Load (or build) the models in a background thread (once; not at all if they are there)."""
+        if self._thread is None and not self._ready.is_set():
             self._thread = threading.Thread(target=self._load, name="session-models", daemon=True)
             self._thread.start()
 
     def _load(self) -> None:
         try:
             from cuffguard.modeltools.table_io import load_table
-            from cuffguard.session.grid_cache import load_or_build_grid
+            from cuffguard.session.grid_cache import cached_grid, load_or_build_grid
 
             axes = GridAxes.thesis(np.deg2rad(self.resolution_deg))
-            grid, key = load_or_build_grid(axes, progress=False)
+            grid, key = cached_grid(axes)
+            if grid is None:  # a first build (about a minute of solves) runs off the server's GIL
+                grid, key = run_in_process(load_or_build_grid, axes, progress=False)
             self._table = load_table()
             self.grid, self.params = grid, thesis_params(names=grid.names)
             self.versions = {"table_hash": self._table.content_hash, "grid_key": key,

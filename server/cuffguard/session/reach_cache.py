@@ -63,16 +63,27 @@ def _save(path: pathlib.Path, grid: ReachGrid, key: str) -> None:
              meta=np.array(json.dumps({"format": FORMAT, "key": key, "evaluated": grid.evaluated})))
 
 
+def _path(key: str, directory: str | os.PathLike | None) -> pathlib.Path:
+    return (pathlib.Path(directory) if directory is not None else cache_dir()) / f"robot-reach-{key[:24]}.npz"
+
+
+def cached_reach(geometry: BraceGeometry, axes: GridAxes, directory: str | os.PathLike | None = None,
+                 stride: int = DEFAULT_STRIDE) -> tuple[ReachGrid | None, str]:
+    """The set-up's stored reach over ``axes`` (None when it is not stored) and its key."""
+    key = reach_key(geometry, axes, stride)
+    path = _path(key, directory)
+    return (_load(path, key, axes.shape) if path.exists() else None), key
+
+
 def load_or_build_reach(geometry: BraceGeometry, axes: GridAxes, directory: str | os.PathLike | None = None,
                         stride: int = DEFAULT_STRIDE) -> tuple[ReachGrid, str]:
     """The set-up's reach over ``axes``, from the cache or computed now (then stored); returns (map, key).
     ValueError if the set-up is not one the iiwa model can describe."""
-    key = reach_key(geometry, axes, stride)
-    path = (pathlib.Path(directory) if directory is not None else cache_dir()) / f"robot-reach-{key[:24]}.npz"
-    cached = _load(path, key, axes.shape) if path.exists() else None
+    cached, key = cached_reach(geometry, axes, directory, stride)
     if cached is not None:
         return cached, key
     grid = reach_grid(axes, geometry, stride)
+    path = _path(key, directory)
     try:
         _save(path, grid, key)
     except OSError as exc:  # a read-only cache costs the next session the computation, nothing else
@@ -80,4 +91,4 @@ def load_or_build_reach(geometry: BraceGeometry, axes: GridAxes, directory: str 
     return grid, key
 
 
-__all__ = ["FORMAT", "load_or_build_reach", "reach_key"]
+__all__ = ["FORMAT", "cached_reach", "load_or_build_reach", "reach_key"]
