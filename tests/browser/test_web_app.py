@@ -6,14 +6,17 @@ Screenshots of each surface go to docs/screenshots/ (shown in docs/clinician-gui
 from __future__ import annotations
 
 import contextlib
+import json
 import re
 import subprocess
+import threading
 from pathlib import Path
 from urllib.parse import urlencode
 
 import httpx
 import pytest
 from playwright.sync_api import Error as PlaywrightError
+from websockets.sync.client import connect
 
 from tests.browser.conftest import DEVICE, ConsoleLog, WebServer, shot, sign_in
 from tests.conftest import CUFFGUARD
@@ -370,4 +373,53 @@ def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server
         play.get_by_role("heading", name="Well done!").wait_for(timeout=20_000)
     finally:
         ctx.close()
+    assert not log.errors, log.errors
+
+
+def test_a_session_that_gets_nowhere_shows_the_no_progress_alert_until_a_group_gains_again(
+        chromium, web_server: WebServer) -> None:
+    """The patient keeps the arm down (nothing loads): after the progress watch's 30 s the live view shows
+    the yellow alert; once the arm goes to loading poses and fatigue rises, the alert goes away."""
+    api = web_server.api
+    pid = api.post("/api/v1/patients", json={**PATIENT, "code": "WEB-STALL"}).json()["id"]
+    sid = api.post("/api/v1/sessions", json={"patient_id": pid, "device_id": None, "mode": "laptop",
+                                             "targets": {"infraspinatus": 0.3, "supraspinatus": 0.3},
+                                             "max_duration_s": 300}).json()["id"]
+    token = api.post(f"/api/v1/sessions/{sid}/join").json()["token"]
+    ws = web_server.base_url.replace("http://", "ws://") + f"/api/v1/play/{token}"
+    log = ConsoleLog()
+    ctx = chromium.new_context(viewport=DESKTOP)
+    with connect(ws, open_timeout=10, max_size=2**23) as play:
+        # the patient's game keeps receiving frames; read them so the socket never backs up
+        threading.Thread(target=lambda: [None for _ in play], daemon=True).start()
+        try:
+            play.send(json.dumps({"type": "pointer", "xy": [0.0, 0.0]}))  # the arm down: nothing loads
+            wait_for(lambda: api.post(f"/api/v1/sessions/{sid}/start", timeout=60).status_code == 200,
+                     timeout_s=240, interval_s=1.0, what="the laptop session to start")
+            page = log.watch(ctx.new_page())
+            page.goto(web_server.base_url + f"/sessions/{sid}")
+            page.wait_for_url(re.compile(r"/login\?next="))
+            sign_in(page, web_server)
+            page.wait_for_url(re.compile(rf"/sessions/{sid}$"))
+            alert = page.locator("#progress-alert")
+            alert.wait_for(timeout=120_000)
+            assert re.match(r"No progress since \d\d:\d\d", alert.inner_text())
+            page.locator("li").filter(has_text=re.compile(r"no progress since \d\d:\d\d$")).wait_for(timeout=10_000)
+            kinds = lambda: [e["kind"] for e in api.get(f"/api/v1/sessions/{sid}/events").json()]  # noqa: E731
+            # the socket shows an event at once; the store writes it with the second's samples
+            wait_for(lambda: "no_progress" in kinds(), timeout_s=10, interval_s=0.2,
+                     what="the stored no_progress event")
+            assert "progress" not in kinds()
+            assert api.get(f"/api/v1/sessions/{sid}").json()["state"] == "running"  # an alert, not a stop
+            shot(page, "live-no-progress")
+            play.send(json.dumps({"type": "pointer", "xy": [0.4, 1.3]}))  # toward the loading poses
+            alert.wait_for(state="detached", timeout=120_000)
+            page.locator("li").filter(has_text=re.compile(r"progress again after \d+ s$")).wait_for(timeout=10_000)
+            stored = wait_for(lambda: "progress" in kinds() and kinds(), timeout_s=10, interval_s=0.2,
+                              what="the stored progress event")
+            assert stored.index("no_progress") < stored.index("progress")
+            assert api.get(f"/api/v1/sessions/{sid}").json()["state"] == "running"
+        finally:
+            api.post(f"/api/v1/sessions/{sid}/stop")
+            ctx.close()
     assert not log.errors, log.errors

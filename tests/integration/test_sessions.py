@@ -254,7 +254,8 @@ def test_robot_session_with_the_virtual_patient(clinic, kuka) -> None:
     start = next(e for e in clinic.api("GET", f"/sessions/{sid}/events").json() if e["kind"] == "start")
     assert start["detail"]["robot_setup"] == "reported by the robot"
     assert start["detail"]["robot_setup_source"] == "robot"
-    assert start["detail"]["robot_reach_fraction"] == round(reach.fraction, 4)
+    assert start["detail"]["robot_reach"]["reachable_fraction"] == round(reach.fraction, 4)
+    assert start["detail"]["robot_reach"]["map"] and "error" not in start["detail"]["robot_reach"]
 
 
 def _robot_modes(zenoh: str, device: str, seconds: float) -> list[tuple[int, str]]:

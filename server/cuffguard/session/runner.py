@@ -108,9 +108,7 @@ class SessionRunner:
             detail["robot_setup"] = SETUP_SOURCES[source]
         reach = self._geometry.get("robot_reach")
         if reach:  # robot sessions: the share of the board's poses the robot can hold, or why unknown
-            detail["robot_reach_fraction"] = reach.get("reachable_fraction")
-            if reach.get("error"):
-                detail["robot_reach_error"] = reach["error"]
+            detail["robot_reach"] = reach  # the same object a later map's robot_reach event carries
         if self.camera is not None and self.camera.calibration is not None:
             detail["camera"] = self.camera.calibration.to_json()
         self._event("start", detail)

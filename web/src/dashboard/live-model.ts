@@ -4,6 +4,7 @@
 import { signal } from "@preact/signals";
 import type uPlot from "uplot";
 import { api } from "../lib/api";
+import { clock } from "../lib/format";
 import type { BoardData, Pieces } from "../lib/board";
 import type { BoardMsg, EventMsg, LiveMessage, SessionFrame } from "../lib/messages";
 import type { SessionEvent } from "../lib/rest";
@@ -94,16 +95,22 @@ export class LiveModel {
       return;
     }
     if (e.kind === "robot_reach") {  // a new set-up's map arrives a few seconds after the start
-      this.reach(detail["reachable_fraction"], detail["error"]);
+      this.reach(detail);
       return;
     }
     if (e.kind !== "start") return;
     const source = detail["robot_setup_source"], text = detail["robot_setup"];
     if (typeof source === "string" && typeof text === "string") this.robotSetup.value = { source, text };
-    if ("robot_reach_fraction" in detail) this.reach(detail["robot_reach_fraction"], detail["robot_reach_error"]);
+    const reach = detail["robot_reach"];  // the map already there at the start: a robot_reach event's detail
+    if (typeof reach === "object" && reach !== null) this.reach(reach as Record<string, unknown>);
+    // sessions stored before 2026-12-18 flattened it into the start event
+    else if ("robot_reach_fraction" in detail) {
+      this.reach({ reachable_fraction: detail["robot_reach_fraction"], error: detail["robot_reach_error"] });
+    }
   }
 
-  private reach(fraction: unknown, error: unknown): void {
+  private reach(detail: Record<string, unknown>): void {
+    const fraction = detail["reachable_fraction"], error = detail["error"];
     this.robotReach.value = { fraction: typeof fraction === "number" ? fraction : null,
                               error: typeof error === "string" ? error : null };
   }
@@ -171,8 +178,25 @@ function eventKey(e: { t_s: number; kind: string; detail?: unknown }): string {
   return JSON.stringify([e.t_s, e.kind, e.detail ?? null]);
 }
 
+/** Events whose details read better as a sentence than as "key value" pairs. */
+function sentence(kind: string, d: Record<string, unknown>): string | null {
+  const num = (v: unknown) => (typeof v === "number" ? v : null);
+  const since = num(d["since_t_s"]), stalled = num(d["stalled_s"]), fraction = num(d["reachable_fraction"]);
+  if (kind === "no_progress" && since !== null) return `no progress since ${clock(since)}`;
+  if (kind === "progress" && stalled !== null) return `progress again after ${Math.round(stalled)} s`;
+  if (kind === "robot_reach") {
+    return fraction !== null ? `robot reach: ${Math.round(fraction * 100)} % of the poses`
+      : `robot reach unknown: ${String(d["error"] ?? "no map")}`;
+  }
+  return null;
+}
+
 export function eventText(e: SessionEvent | EventMsg): string {
   const d = e.detail;
+  if (typeof d === "object" && d !== null) {
+    const s = sentence(e.kind, d as Record<string, unknown>);
+    if (s !== null) return s;
+  }
   if (d === null || d === undefined || d === "") return e.kind.replaceAll("_", " ");
   if (typeof d === "object") {
     if (Object.keys(d).length === 0) return e.kind.replaceAll("_", " ");
