@@ -347,6 +347,12 @@ def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server
         wait_for(lambda: api.post(f"/api/v1/sessions/{sid}/start", timeout=60).status_code == 200, timeout_s=240,
                  interval_s=1.0, what="the laptop session to start")
         play.wait_for_function("() => document.getElementById('game').dataset.x !== undefined", timeout=30_000)
+        # The layer bar marks the layers that have purple now, so the patient knows where to turn.
+        bar = play.locator("#layer-bar")
+        marks = wait_for(lambda: bar.get_attribute("data-purple"), timeout_s=20, what="the layer bar's marks")
+        n_layers = int(play.locator("#layer").inner_text().split("/")[1])
+        assert all(0 <= int(k) < n_layers for k in marks.split())
+        assert "gradient" in bar.evaluate("b => getComputedStyle(b).backgroundImage")
         game = play.locator("#game")
         box = game.bounding_box()
         assert box is not None

@@ -86,3 +86,47 @@ def test_the_device_intent_heads_back_after_the_sweep_stalls() -> None:
         t += 0.1
         last = _intent_ar(p, t, layer)
     assert last < AR[layer]
+
+
+def _board(layer: int, allowed: np.ndarray, layer_cells: list[int] | None) -> dict:
+    msg = {"type": "board", "plane_elv_rad": PE.tolist(), "shoulder_elv_rad": SE.tolist(),
+           "axial_rot_rad": AR.tolist(), "layer": layer, "allowed": allowed.astype(int).tolist(),
+           "intensity": allowed.astype(float).tolist()}
+    if layer_cells is not None:
+        msg["layer_cells"] = layer_cells
+    return msg
+
+
+@given(st.integers(0, AR.size - 1), st.integers(0, AR.size - 1))
+def test_the_player_turns_towards_the_layer_the_bar_marks_purple(here: int, marked: int) -> None:
+    # On a layer without purple, with another layer marked on the layer bar (its map not seen yet): the
+    # intent's axial rotation heads for the marked layer, not wherever a blind sweep would go.
+    if here == marked:
+        return
+    empty = np.zeros((SE.size, PE.size), dtype=bool)
+    cells = [0] * AR.size
+    cells[marked] = 12
+    p = RemotePlayer(seed=1)
+    p.handle(_board(here, empty, cells))
+    ar = _intent_ar(p, 0.0, here)
+    assert (ar - AR[here]) * (marked - here) > 0
+
+
+def test_a_layer_the_bar_shows_empty_is_forgotten_and_without_the_bar_the_player_sweeps() -> None:
+    purple = np.zeros((SE.size, PE.size), dtype=bool)
+    purple[3:6, 4:8] = True
+    empty = np.zeros_like(purple)
+    p = RemotePlayer(seed=1)
+    p.handle(_board(2, purple, [0, 0, 12] + [0] * (AR.size - 3)))
+    assert p.allowed is not None and p.allowed[2].any()
+    cells = [0] * AR.size
+    cells[12] = 30
+    p.handle(_board(8, empty, cells))  # layer 2 has no purple any more: its old map is not trusted
+    assert not p.allowed[2].any()
+    assert _intent_ar(p, 0.0, 8) > AR[8]  # towards layer 12
+    # An older server without the bar: the layer seen with purple is all the player knows about.
+    old = RemotePlayer(seed=1)
+    old.handle(_board(2, purple, None))
+    old.handle(_board(8, empty, None))
+    assert old.allowed is not None and old.allowed[2].any() and old.layer_cells is None
+    assert _intent_ar(old, 0.0, 8) < AR[8]  # back towards layer 2

@@ -110,6 +110,8 @@ export interface WsBoard {
   allowed: number[][];
   /** per row per column: lightness in [0, 1] (0 where not allowed) */
   intensity: number[][];
+  /** per layer (axial rotation, index as layer): how many cells of that layer are purple now, so the game can show where purple is on the layers the player does not see (the thesis's game showed the two closest layers' maps, Engbers 2025 Fig. 5) */
+  layer_cells: number[];
 }
 
 /** schema: ws_device_state */

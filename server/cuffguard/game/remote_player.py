@@ -1,7 +1,12 @@
 """A simulated patient on the other end of the play socket (pure: messages in, replies out).
 
-It rebuilds what a patient sees from ``board`` and ``play_frame`` messages (the layers shown so far;
-unseen layers count as all black) and lets :class:`~cuffguard.game.players.ControllerPlayer` decide.
+It rebuilds what a patient sees from ``board`` and ``play_frame`` messages and lets
+:class:`~cuffguard.game.players.ControllerPlayer` decide. The patient sees one layer's map and the layer
+bar, which marks the layers that have purple now (the board's ``layer_cells``): a layer the bar shows
+empty is black whatever it looked like when last seen, and a marked layer whose map the patient has not
+seen (or saw without purple) counts as purple everywhere until its map is shown, so the player turns
+towards the nearest marked layer and looks for the purple there. Without ``layer_cells`` (an older
+server) the layers shown so far are all it knows, and unseen layers count as all black.
 Laptop sessions get ``pointer`` and ``layer`` replies (one layer key per ``key_interval_s``), robot
 and camera sessions ``intent`` poses [rad] (the dot's aim and the chosen layer's axial rotation).
 A patient moving a robot or tracked by a camera does not land exactly where they aim; they see where
@@ -43,6 +48,7 @@ class RemotePlayer:
         self.board: Board | None = None
         self.player: ControllerPlayer | None = None
         self.allowed: np.ndarray | None = None
+        self.layer_cells: np.ndarray | None = None  # purple cells per layer, from the layer bar
         self.intensity: np.ndarray | None = None
         self.ended = False
         self.end: dict | None = None
@@ -88,6 +94,24 @@ class RemotePlayer:
         k = int(msg["layer"])
         self.allowed[k] = np.asarray(msg["allowed"], dtype=bool)
         self.intensity[k] = np.asarray(msg["intensity"], dtype=float)
+        cells = msg.get("layer_cells")
+        if cells is not None:
+            self.layer_cells = np.asarray(cells, dtype=int)
+            empty = self.layer_cells == 0
+            self.allowed[empty], self.intensity[empty] = False, 0.0
+
+    def _view(self) -> np.ndarray:
+        """The allowed map as the patient knows it (module docstring): marked layers not seen with purple
+        count as purple everywhere."""
+        assert self.allowed is not None
+        if self.layer_cells is None:
+            return self.allowed
+        guessed = (self.layer_cells > 0) & ~self.allowed.any(axis=(1, 2))
+        if not guessed.any():
+            return self.allowed
+        view = self.allowed.copy()
+        view[guessed] = True
+        return view
 
     def _rating(self, frame: dict) -> list[dict]:
         if not frame["rating_due"]:
@@ -109,7 +133,8 @@ class RemotePlayer:
         layer = int(frame["layer"])
         q = np.array([*frame["player_xy"], axes.axial_rot[layer]])
         assert self.allowed is not None and self.intensity is not None
-        view = BalancerOutput(allowed=self.allowed, intensity=self.intensity, mode="remote", needs=None,
+        known = self._view()
+        view = BalancerOutput(allowed=known, intensity=self.intensity, mode="remote", needs=None,
                               ratio=float("nan"), threshold=0.0, widened=0, levels={}, game_over=False)
         bonus = Bonus()
         if frame["bonus_xy"] is not None:
@@ -117,7 +142,7 @@ class RemotePlayer:
             bonus = Bonus(active=True, layer=layer, row=row, col=col)
         intent = self.player.act(t, q, view, np.asarray(frame["enemy_xy"], dtype=float), bonus)
         want = intent.layer
-        if not self.allowed.any():  # nothing purple seen yet: look through the layers
+        if not known.any():  # nothing purple known: look through the layers
             want = self._sweep_from(layer, t, axes.axial_rot.size)
         if t - self._last_send_t < SEND_PERIOD_S:
             return out

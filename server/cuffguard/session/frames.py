@@ -94,7 +94,8 @@ def play_frame(frame: dict) -> dict:
 
 
 def board_message(pipe: Pipeline, layer: int | None = None) -> dict:
-    """The ``board`` message: one axial-rotation layer of the balancer's allowed map and intensity."""
+    """The ``board`` message: one axial-rotation layer of the balancer's allowed map and intensity, and how
+    many cells of every layer are allowed (where the player can find purple on the layers not shown)."""
     k = pipe.layer if layer is None else int(layer)
     axes = pipe.grid.axes
     allowed = pipe.out.allowed[k]
@@ -103,4 +104,5 @@ def board_message(pipe: Pipeline, layer: int | None = None) -> dict:
             "plane_elv_rad": [round(float(x), 6) for x in axes.plane_elv],
             "shoulder_elv_rad": [round(float(x), 6) for x in axes.shoulder_elv],
             "axial_rot_rad": [round(float(x), 6) for x in axes.axial_rot],
-            "allowed": allowed.astype(int).tolist(), "intensity": intensity.tolist()}
+            "allowed": allowed.astype(int).tolist(), "intensity": intensity.tolist(),
+            "layer_cells": pipe.out.allowed.sum(axis=(1, 2)).astype(int).tolist()}

@@ -16,17 +16,21 @@ from cuffguard.viz.scene_geometry import RobotKinematics, RobotSetup, SceneGeome
 
 
 def demo_board(layer: int = 0, n_layers: int = 5, seed: int = 0, n_pe: int = 33, n_se: int = 25) -> dict[str, Any]:
-    """A board message with a smooth allowed region (deterministic for a seed)."""
-    rng = np.random.default_rng(seed + layer)
+    """A board message with a smooth allowed region per layer (deterministic for a seed)."""
     pe = np.linspace(math.radians(-20), math.radians(130), n_pe)
     se = np.linspace(math.radians(10), math.radians(130), n_se)
     pe_g, se_g = np.meshgrid(pe, se, indexing="xy")
-    c = rng.uniform(0.3, 1.2, 2)
-    intensity = np.clip(1.0 - np.hypot(pe_g - c[0], se_g - c[1]) / 1.2, 0.0, 1.0)
+
+    def intensity_of(k: int) -> np.ndarray:
+        c = np.random.default_rng(seed + k).uniform(0.3, 1.2, 2)
+        return np.clip(1.0 - np.hypot(pe_g - c[0], se_g - c[1]) / 1.2, 0.0, 1.0)
+
+    intensity = intensity_of(layer)
     return {"type": "board", "board_seq": 0, "layer": layer, "n_layers": n_layers,
             "plane_elv_rad": pe.tolist(), "shoulder_elv_rad": se.tolist(),
             "axial_rot_rad": np.linspace(-0.6, 0.6, n_layers).tolist(),
-            "allowed": (intensity > 0.35).astype(int).tolist(), "intensity": intensity.round(3).tolist()}
+            "allowed": (intensity > 0.35).astype(int).tolist(), "intensity": intensity.round(3).tolist(),
+            "layer_cells": [int((intensity_of(k) > 0.35).sum()) for k in range(n_layers)]}
 
 
 class FakeSource:

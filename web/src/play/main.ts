@@ -109,19 +109,43 @@ setInterval(() => {
   }
 }, 33);
 
+/** The layer bar's purple marks: a hard-stop gradient with one segment per layer that has purple now. */
+function purpleMarks(cells: number[]): string {
+  const n = cells.length, stops: string[] = [];
+  cells.forEach((c, k) => {
+    const colour = c > 0 ? "#8e6cd9" : "#3a3550";
+    stops.push(`${colour} ${(k / n) * 100}%`, `${colour} ${((k + 1) / n) * 100}%`);
+  });
+  return `linear-gradient(to right, ${stops.join(", ")})`;
+}
+
+let markedBoard: BoardMsg | null = null;
+
 function hud(f: PlayFrame): void {
   $("score").textContent = f.score.toFixed(0);
   $("layer").textContent = `${f.layer + 1} / ${f.n_layers}`;
   const bar = $("layer-bar");
   const pct = f.n_layers > 1 ? (f.layer / (f.n_layers - 1)) * 100 : 50;
   bar.style.setProperty("--pos", `${pct}%`);
+  const b = boards.get();
+  if (b && b !== markedBoard && b.layer_cells.length === f.n_layers) {
+    markedBoard = b;
+    bar.style.background = purpleMarks(b.layer_cells);
+    bar.dataset.purple = b.layer_cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
+  }
   const laptopish = driving(f) !== "none";
   $("layer-up").hidden = !laptopish;
   $("layer-down").hidden = !laptopish;
-  $("hint").textContent = driving(f) === "pointer"
-    ? "Move the pointer to steer · ↑ ↓ change layer · stay in purple, avoid red, catch green"
-    : driving(f) === "intent" ? "Move the pointer to guide your arm · ↑ ↓ change layer"
-      : "Move your arm to steer · stay in purple, avoid red, catch green";
+  // On a layer without purple the patient needs to know that other layers have some, and where.
+  const elsewhere = b !== null && b.layer === f.layer && !b.allowed.some((row) => row.includes(1))
+    && b.layer_cells.some((c) => c > 0);
+  $("hint").textContent = elsewhere
+    ? (laptopish ? "No purple on this layer · ↑ ↓ to a purple mark on the layer bar"
+      : "No purple on this layer · turn your arm towards a purple mark on the layer bar")
+    : driving(f) === "pointer"
+      ? "Move the pointer to steer · ↑ ↓ change layer · stay in purple, avoid red, catch green"
+      : driving(f) === "intent" ? "Move the pointer to guide your arm · ↑ ↓ change layer"
+        : "Move your arm to steer · stay in purple, avoid red, catch green";
 }
 
 let offlineSince: number | null = null;
