@@ -4,7 +4,8 @@
 
 Per session (``DIR/live<id>.jsonl``, the clinician socket's messages): the share of running frames on a
 purple cell, the share in a layer without any purple, the median distance [deg] to the nearest purple
-cell in the frames off purple in a layer that has some, and how often a board update of one layer keeps less than half its cells.
+cell in the frames off purple in a layer that has some, and how often a new board for the layer the
+player stays in keeps less than half its cells.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import numpy as np
 
 def session(path: pathlib.Path) -> dict[str, float]:
     boards: dict[int, np.ndarray] = {}
+    last_layer: int | None = None
     axes: tuple[np.ndarray, np.ndarray] | None = None
     on = empty = frames = 0
     dist: list[float] = []
@@ -26,10 +28,11 @@ def session(path: pathlib.Path) -> dict[str, float]:
         m = json.loads(line)["m"]
         if m["type"] == "board":
             allowed = np.array(m["allowed"], dtype=bool)
-            before = boards.get(m["layer"])
-            if before is not None and (before.any() or allowed.any()):
+            # churn: a new board for the layer the previous board message was for (the player stayed)
+            if last_layer == m["layer"] and (boards[last_layer].any() or allowed.any()):
+                before = boards[last_layer]
                 kept.append((before & allowed).sum() / (before | allowed).sum())
-            boards[m["layer"]] = allowed
+            boards[m["layer"]], last_layer = allowed, m["layer"]
             axes = np.array(m["plane_elv_rad"]), np.array(m["shoulder_elv_rad"])
         elif m["type"] == "session_frame" and m["state"] == "running" and axes is not None:
             board = boards.get(m["layer"])
