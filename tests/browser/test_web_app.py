@@ -384,7 +384,7 @@ def test_laptop_game_pointer_layer_keys_and_exertion_prompt(chromium, web_server
 
 def test_a_session_that_gets_nowhere_shows_the_no_progress_alert_until_a_group_gains_again(
         chromium, web_server: WebServer) -> None:
-    """The patient keeps the arm down (nothing loads): after the progress watch's 30 s the live view shows
+    """The patient keeps the arm low (nothing loads): after the progress watch's 30 s the live view shows
     the yellow alert; once the arm goes to loading poses and fatigue rises, the alert goes away."""
     api = web_server.api
     pid = api.post("/api/v1/patients", json={**PATIENT, "code": "WEB-STALL"}).json()["id"]
@@ -399,9 +399,11 @@ def test_a_session_that_gets_nowhere_shows_the_no_progress_alert_until_a_group_g
         # the patient's game keeps receiving frames; read them so the socket never backs up
         threading.Thread(target=lambda: [None for _ in play], daemon=True).start()
         try:
-            play.send(json.dumps({"type": "pointer", "xy": [0.0, 0.0]}))  # the arm down: nothing loads
             wait_for(lambda: api.post(f"/api/v1/sessions/{sid}/start", timeout=60).status_code == 200,
                      timeout_s=240, interval_s=1.0, what="the laptop session to start")
+            # the arm low and in front (20° elevation): nothing fatigues there. Not at 0°: hanging straight
+            # down, the solver keeps the humeral head in the glenoid with ≈ 250 N of infraspinatus.
+            play.send(json.dumps({"type": "pointer", "xy": [0.0, 0.35]}))
             page = log.watch(ctx.new_page())
             page.goto(web_server.base_url + f"/sessions/{sid}")
             page.wait_for_url(re.compile(r"/login\?next="))
@@ -425,6 +427,9 @@ def test_a_session_that_gets_nowhere_shows_the_no_progress_alert_until_a_group_g
                               what="the stored progress event")
             assert stored.index("no_progress") < stored.index("progress")
             assert api.get(f"/api/v1/sessions/{sid}").json()["state"] == "running"
+            assert api.post(f"/api/v1/sessions/{sid}/stop").status_code == 200
+            # the first frame too is solved (it once failed in every laptop session that started fast)
+            assert api.get(f"/api/v1/sessions/{sid}").json()["solver_failures"] == 0
         finally:
             api.post(f"/api/v1/sessions/{sid}/stop")
             ctx.close()

@@ -39,12 +39,19 @@ class SolverMuscles:
     def __init__(self, solver, bundle_names: tuple[str, ...]) -> None:
         self.solver = solver
         self.cols = [solver.names.index(b) for b in bundle_names]
+        self._solved = False
 
     def __call__(self, q, qd, wrench, dt_s: float) -> MuscleSample:
-        r = self.solver.solve(q, qd=qd, wrench_brace=wrench, dt_s=dt_s if dt_s > 0 else None)
+        # Activation dynamics bound a frame by the previous one's activations. Until a frame has been
+        # solved there is none (the solver assumes the minimum activation), and a session's first game
+        # frame lasts a fraction of a millisecond: bounded, holding the arm was infeasible and every
+        # laptop session could start with one failed frame. The first frame is solved as a static pose.
+        dynamic = dt_s > 0 and self._solved
+        r = self.solver.solve(q, qd=qd, wrench_brace=wrench, dt_s=dt_s if dynamic else None)
         forces = r.active_forces_n[self.cols]
         if not r.ok or not np.all(np.isfinite(forces)):
             return MuscleSample(np.full(len(self.cols), np.nan), None, False)
+        self._solved = True
         return MuscleSample(forces, r.activations[self.cols], True)
 
 
