@@ -125,7 +125,7 @@ function hud(f: PlayFrame): void {
   $("score").textContent = f.score.toFixed(0);
   $("layer").textContent = `${f.layer + 1} / ${f.n_layers}`;
   const bar = $("layer-bar");
-  const pct = f.n_layers > 1 ? (f.layer / (f.n_layers - 1)) * 100 : 50;
+  const pct = ((f.layer + 0.5) / Math.max(1, f.n_layers)) * 100;  // the middle of the layer's own mark
   bar.style.setProperty("--pos", `${pct}%`);
   const b = boards.get();
   if (b && b !== markedBoard && b.layer_cells.length === f.n_layers) {
