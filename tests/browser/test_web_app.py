@@ -251,6 +251,8 @@ def test_clinician_runs_a_robot_session_from_sign_in_to_report(chromium, web_ser
         _start(page)
         # The board holds only poses the robot can take the arm to; the side card says how many.
         page.locator("dl.facts dd").filter(has_text=re.compile(r"^\d+ % of the poses$")).wait_for(timeout=30_000)
+        # Under the mirror, the layer bar the patient sees: the layers that have purple now.
+        page.locator(".layer-marks[data-purple]").wait_for(timeout=30_000)
 
         # The patient opens the link in another context and steers the virtual patient with the pointer.
         play = log.watch(patient.new_page(), "patient")

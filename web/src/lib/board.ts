@@ -22,6 +22,22 @@ export interface Pieces {
   score: number;
 }
 
+/** The layer bar's purple marks (CSS background): one equal segment per layer, purple where the layer
+ *  has allowed cells now (the board's `layer_cells`), dark elsewhere. */
+export function layerMarks(cells: number[]): string {
+  const n = cells.length, stops: string[] = [];
+  cells.forEach((c, k) => {
+    const colour = c > 0 ? "#8e6cd9" : "#3a3550";
+    stops.push(`${colour} ${(k / n) * 100}%`, `${colour} ${((k + 1) / n) * 100}%`);
+  });
+  return `linear-gradient(to right, ${stops.join(", ")})`;
+}
+
+/** Where on the layer bar layer `layer` of `n` is [%]: the middle of its own mark. */
+export function layerMarkPos(layer: number, n: number): string {
+  return `${((layer + 0.5) / Math.max(1, n)) * 100}%`;
+}
+
 interface Extent { x0: number; x1: number; y0: number; y1: number }
 
 function extent(b: BoardData | null): Extent {

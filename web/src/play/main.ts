@@ -2,7 +2,7 @@
 // fed by WS /api/v1/play/{token}. Laptop mode: the pointer moves the player and the arrow keys
 // change the layer. Robot/camera mode: the arm drives the player and this page only shows it — unless
 // the session lets the browser send pose intents from the pointer (frame.browser_intent).
-import { BoardRenderer, type BoardData } from "../lib/board";
+import { BoardRenderer, type BoardData, layerMarkPos, layerMarks } from "../lib/board";
 import type { BoardMsg, PlayFrame, PlayInput, PlayMessage } from "../lib/messages";
 import { animate, Latest } from "../lib/store";
 import { LiveSocket } from "../lib/ws";
@@ -109,28 +109,17 @@ setInterval(() => {
   }
 }, 33);
 
-/** The layer bar's purple marks: a hard-stop gradient with one segment per layer that has purple now. */
-function purpleMarks(cells: number[]): string {
-  const n = cells.length, stops: string[] = [];
-  cells.forEach((c, k) => {
-    const colour = c > 0 ? "#8e6cd9" : "#3a3550";
-    stops.push(`${colour} ${(k / n) * 100}%`, `${colour} ${((k + 1) / n) * 100}%`);
-  });
-  return `linear-gradient(to right, ${stops.join(", ")})`;
-}
-
 let markedBoard: BoardMsg | null = null;
 
 function hud(f: PlayFrame): void {
   $("score").textContent = f.score.toFixed(0);
   $("layer").textContent = `${f.layer + 1} / ${f.n_layers}`;
   const bar = $("layer-bar");
-  const pct = ((f.layer + 0.5) / Math.max(1, f.n_layers)) * 100;  // the middle of the layer's own mark
-  bar.style.setProperty("--pos", `${pct}%`);
+  bar.style.setProperty("--pos", layerMarkPos(f.layer, f.n_layers));
   const b = boards.get();
   if (b && b !== markedBoard && b.layer_cells.length === f.n_layers) {
     markedBoard = b;
-    bar.style.background = purpleMarks(b.layer_cells);
+    bar.style.background = layerMarks(b.layer_cells);
     bar.dataset.purple = b.layer_cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
   }
   const laptopish = driving(f) !== "none";

@@ -164,6 +164,7 @@ export function LiveView({ session, patient, onEnded }: { session: Session; pati
           <h2 id="mirror-h" class="card-title">Game mirror (what the patient sees)</h2>
           <Mirror source={model} label="Game board as the patient sees it" />
           <p class="legend small">yellow player · red enemy · green bonus · purple = good area · black = bad
+            · bar: the layers with purple now
             {f ? ` · layer ${f.layer + 1}/${f.n_layers} · score ${f.score.toFixed(0)}` : ""}</p>
         </section>
         <section class="card span-3d" aria-labelledby="viz-h">
