@@ -139,6 +139,9 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
     band = _kept_near(band, f.near_rest, cfg.min_cells)  # rule 8: m's last approach next to where it will rest
     values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
     for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), _restricted(f, band, reach)):
+        labels = _labelled(cells, labels, f.base.largest_region)
+        if not _may_play(cells, labels, cfg.ratio_min_cells):
+            continue
         out = finish(cells, values, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode="ratio",
                      needs=f.n, ratio=f.ratio, threshold=bound, widened=widened, levels=dict(f.levels),
                      game_over=False)
@@ -173,6 +176,9 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
     if key in failed:
         return None
     for cells, labels in _candidates(f, allowances, rest):
+        labels = _labelled(cells, labels, f.base.largest_region)
+        if not _may_play(cells, labels, cfg.min_cells):
+            continue
         out = finish(cells, f.g_n - f.g_m, f.base, f.anchor, cfg.min_cells, cfg.nearest_region, labels, mode=mode,
                      needs=f.n, ratio=f.ratio, threshold=margin, widened=widened, levels=dict(f.levels),
                      game_over=False)
@@ -180,6 +186,26 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
             return out
     failed.add(key)
     return None
+
+
+def _labelled(cells: Mask, labels: Labelling | None, largest_region: bool) -> Labelling | None:
+    """The candidate's labelling: the one :func:`_candidates` has, else labelled now (``finish`` would
+    label it anyway); None when boards keep every region (``largest_region`` off: nothing to label)."""
+    if labels is not None or not largest_region:
+        return labels
+    return label_layers(cells)
+
+
+def _may_play(cells: Mask, labels: Labelling | None, min_cells: int) -> bool:
+    """False when no board made from ``cells`` can be :func:`playable` with ``min_cells``. With
+    ``labels`` a board keeps at most one region per layer (its largest, or the player's or the nearest
+    one), so without a region of ``min_cells`` there is none to play in; without, a board keeps every
+    region and a layer needs ``min_cells`` in all. Exact: it only skips ``finish`` calls whose board
+    would have failed the playable test (≈ 0.4 ms each, most of the slowest updates' time)."""
+    if labels is None:
+        return int(cells.sum(axis=(1, 2)).max(initial=0)) >= min_cells
+    lab, n = labels
+    return n > 0 and int(np.bincount(lab.ravel(), minlength=n + 1)[1:].max()) >= min_cells
 
 
 def _finish_in_place(f: Frame, rest: Mask, m_rests: Mask, margin: float, rest_margin: float) -> Mask:
