@@ -175,3 +175,22 @@ def test_a_map_that_failed_keeps_the_whole_grid_and_says_why(grid, params) -> No
     before = pipe.grid.valid.copy()
     assert PendingReach(job, 1).poll(pipe) == {"reachable_fraction": None, "error": "no iiwa tool has that"}
     np.testing.assert_array_equal(pipe.grid.valid, before)
+
+
+def test_a_force_grid_not_yet_stored_is_built_in_a_child_process(tmp_path, monkeypatch) -> None:
+    from cuffguard.session import grid_cache
+
+    monkeypatch.setenv("CUFFGUARD_CACHE_DIR", str(tmp_path))
+
+    def not_here(*_a, **_k):
+        raise AssertionError("built in the server's own process")
+
+    monkeypatch.setattr(grid_cache, "build_static_grid", not_here)  # patched here only, not in a child
+    store = ModelStore(resolution_deg=30.0)
+    assert store.wait(300)
+    assert store.grid is not None and store.grid.axes.shape == GridAxes.thesis(np.deg2rad(30.0)).shape
+    assert len(list(tmp_path.glob("force-grid-*.npz"))) == 1  # stored for the next server
+    again = ModelStore(resolution_deg=30.0)
+    monkeypatch.setattr(models, "run_in_process", not_here)  # stored now: read without a child process
+    assert again.wait(60) and again.grid is not None
+    np.testing.assert_array_equal(again.grid.forces_n, store.grid.forces_n)
