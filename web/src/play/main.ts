@@ -117,17 +117,18 @@ function hud(f: PlayFrame): void {
   const bar = $("layer-bar");
   bar.style.setProperty("--pos", layerMarkPos(f.layer, f.n_layers));
   const b = boards.get();
-  if (b && b !== markedBoard && b.layer_cells.length === f.n_layers) {
+  const cells: number[] = b?.layer_cells ?? [];  // a server from before 2026-12-18 sends none: no marks
+  if (b && b !== markedBoard && cells.length === f.n_layers) {
     markedBoard = b;
-    bar.style.background = layerMarks(b.layer_cells);
-    bar.dataset.purple = b.layer_cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
+    bar.style.background = layerMarks(cells);
+    bar.dataset.purple = cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
   }
   const laptopish = driving(f) !== "none";
   $("layer-up").hidden = !laptopish;
   $("layer-down").hidden = !laptopish;
   // On a layer without purple the patient needs to know that other layers have some, and where.
   const elsewhere = b !== null && b.layer === f.layer && !b.allowed.some((row) => row.includes(1))
-    && b.layer_cells.some((c) => c > 0);
+    && cells.some((c) => c > 0);
   $("hint").textContent = elsewhere
     ? (laptopish ? "No purple on this layer · ↑ ↓ to a purple mark on the layer bar"
       : "No purple on this layer · turn your arm towards a purple mark on the layer bar")
