@@ -105,3 +105,24 @@ def test_trips_are_priced_at_the_laptop_dots_speed_limits_by_default() -> None:
 
     cfg, dot = PredictiveConfig(), LaptopConfig()
     assert (cfg.trip_speed_rad_s, cfg.trip_rotation_rad_s) == (dot.speed_rad_s, dot.rotation_rad_s)
+
+
+def test_the_worst_path_prices_a_trip_dear_when_the_player_turns_first() -> None:
+    # 4 layers and 20 columns: the layer change ends after 4·5°/0.8 s, the plane move after 20·5°/0.6 s.
+    # Hot cells lie in the target layer near the start column: the straight line reaches that layer only
+    # at the end, far from them; a player who turns first (each axis at its own pace) crosses them.
+    worst = TripModel((STEP, STEP, STEP), speed_rad_s=0.6, rotation_rad_s=0.8, samples=12, path="worst")
+    hot = np.zeros((5, 1, 21))
+    hot[4, 0, 2:6] = 0.05
+    target = np.array([[4, 0, 20]])
+    line = trip_gains([hot], (0, 0, 0), target, MODEL)[0, 0]
+    both = trip_gains([hot], (0, 0, 0), target, worst)[0, 0]
+    assert line == 0.0 and both > 0.0
+    # never cheaper than the straight line, and the same on a uniform grid
+    rng = np.random.default_rng(3)
+    rates = rng.random((5, 4, 21)) * 0.02
+    cells = np.argwhere(np.ones((5, 4, 21), dtype=bool))
+    start = (2, 1, 10)
+    assert np.all(trip_gains([rates], start, cells, worst) >= trip_gains([rates], start, cells, MODEL) - 1e-15)
+    flat = np.full((5, 4, 21), 0.01)
+    np.testing.assert_allclose(trip_gains([flat], (0, 0, 0), cells, worst), trip_gains([flat], (0, 0, 0), cells, MODEL))

@@ -52,7 +52,8 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    Traces on the issue-12 muscle level: the trip to a region near in the board's plane often crosses
    a band of poses (high elevation, mid axial rotation) that loads the supraspinatus at 0.02–0.03/s,
    so the group that had to rest gained 0.01–0.03 on the way. Each candidate region is priced by the
-   fatigue each group would gain on a straight trip from the player's pose (the laptop dot's speeds),
+   fatigue each group would gain on the trip from the player's pose (the laptop dot's speeds; the larger
+   of a straight line and each axis at its own pace, ``trip_path``),
    and only the regions priced within ``margin`` of the cheapest are offered; when every direct trip
    is dear, a region of safe poses that connects to the target through safe poses is offered first
    if getting there is cheaper. Nothing is priced while the player stands on an offered pose, or
@@ -269,7 +270,8 @@ class PredictiveBalancer:
         self._last_v: NDArray[np.float64] | None = None
         self._needs: str | None = None
         self._models: tuple[RateModel, RateModel | PessimisticRates] | None = None
-        self._trips = TripModel.for_axes(grid.axes, config.trip_speed_rad_s, config.trip_rotation_rad_s)
+        self._trips = TripModel.for_axes(grid.axes, config.trip_speed_rad_s, config.trip_rotation_rad_s,
+                                         config.trip_path)
         self._last = self._finish_last()
 
     def _rate_models(self) -> tuple[RateModel, RateModel | PessimisticRates]:

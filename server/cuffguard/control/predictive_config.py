@@ -21,7 +21,8 @@ class PredictiveConfig:
     :func:`cuffguard.control.predictive.predictive_balance`; ``nearest_region`` and ``safe_reach`` are
     item 5; ``priced_trips`` and ``waypoints`` item 6 (``trip_speed_rad_s`` in the board plane and
     ``trip_rotation_rad_s`` in axial rotation: how fast the player is assumed to travel, the laptop
-    dot's limits); ``finish_last`` item 7: None (off), a group name, or ``"auto"`` (the group that
+    dot's limits; ``trip_path`` "line" or "worst", :class:`cuffguard.control.trips.TripModel`);
+    ``finish_last`` item 7: None (off), a group name, or ``"auto"`` (the group that
     loads fastest where it loads), with ``finish_last_within`` [-] the need below which it applies;
     ``pre_position`` [-] (0: off) and ``pre_cells`` [grid steps] item 8: from which need on the group that
     needs less finishes next to where it will rest, and how near; ``finish_guard_s`` [s] item 9: within how
@@ -56,6 +57,7 @@ class PredictiveConfig:
     finish_last_within: float = 0.02
     trip_speed_rad_s: float = 0.6
     trip_rotation_rad_s: float = 0.8
+    trip_path: str = "worst"
     pre_position: float = 0.04
     pre_cells: int = 3
     finish_guard_s: float = 1.0
@@ -69,6 +71,7 @@ class PredictiveConfig:
                 and 0 < self.gain_smoothing <= 1 and self.robustness >= 0 and self.min_cells >= 1
                 and 0 < self.gain_limits[0] <= 1 <= self.gain_limits[1] and self.finish_last_within >= 0
                 and self.trip_speed_rad_s > 0 and self.trip_rotation_rad_s > 0
+                and self.trip_path in ("line", "worst")
                 and self.pre_position >= 0 and self.pre_cells >= 1 and self.finish_guard_s >= 0
                 and self.handover_cells >= 0 and self.handover_ratio >= 1):
             raise ValueError(f"invalid PredictiveConfig {self}")

@@ -4,7 +4,7 @@ No source equation: this models the player, not the muscles. Traced simulated ga
 that the end game's overshoot is picked up *between* regions: when the board moves, the player crosses
 unchecked poses, and a region that is near in the board's plane can lie behind poses that load the
 group that should rest at 0.02–0.03/s. The predictive balancer therefore prices every candidate pose
-by the fatigue each group would gain on the straight trip to it, and offers the affordable ones.
+by the fatigue each group would gain on the trip to it, and offers the affordable ones.
 
 Trip model: the player moves in a straight line in (pe, se, ar) from the grid pose they stand on, at
 most ``speed_rad_s`` in the board plane and ``rotation_rad_s`` in axial rotation (the laptop dot's
@@ -12,6 +12,12 @@ limits, :class:`cuffguard.game.laptop.LaptopConfig`), so the trip lasts
 T = max(‖Δ(pe, se)‖ / speed, |Δar| / rotation) [s]. The gain of a group is the midpoint sum of its
 rate [1/s] at S evenly spaced nearest grid poses along the line, times T / S, with S at least
 ``samples`` and at least the trip's length in grid steps (no cell on the way is skipped).
+
+``path="worst"`` (the balancer's default since 2026-12-18; docs/validation.md "Trips priced on the worse
+of two paths") prices each trip by the larger of two paths of the same duration T for each group:
+the straight line, and the plane move and the layer change starting together and each ending at its
+own pace (the laptop dot's own motion: :func:`cuffguard.game.laptop.step_dot` limits each axis
+separately), so a trip that is cheap on one path and dear on the other counts as dear.
 """
 
 from __future__ import annotations
@@ -37,17 +43,19 @@ class TripModel:
     speed_rad_s: float = 0.6
     rotation_rad_s: float = 0.8
     samples: int = 12
+    path: str = "line"
 
     def __post_init__(self) -> None:
-        if not (min(self.steps_rad) > 0 and self.speed_rad_s > 0 and self.rotation_rad_s > 0 and self.samples >= 1):
+        if not (min(self.steps_rad) > 0 and self.speed_rad_s > 0 and self.rotation_rad_s > 0 and self.samples >= 1
+                and self.path in ("line", "worst")):
             raise ValueError(f"invalid TripModel {self}")
 
     @classmethod
-    def for_axes(cls, axes: GridAxes, speed_rad_s: float, rotation_rad_s: float) -> TripModel:
+    def for_axes(cls, axes: GridAxes, speed_rad_s: float, rotation_rad_s: float, path: str = "line") -> TripModel:
         """The model on a grid's (evenly spaced) axes, at the given speeds [rad/s]
         (:class:`~cuffguard.control.predictive_config.PredictiveConfig`'s)."""
         steps = tuple(float(np.mean(np.diff(a))) for a in (axes.axial_rot, axes.shoulder_elv, axes.plane_elv))
-        return cls(steps, speed_rad_s, rotation_rad_s)  # type: ignore[arg-type]
+        return cls(steps, speed_rad_s, rotation_rad_s, path=path)  # type: ignore[arg-type]
 
     def longest_s(self, shape: tuple[int, int, int]) -> float:
         """Duration [s] of the longest trip on a grid of ``shape`` (corner to corner)."""
@@ -74,7 +82,27 @@ def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], ce
     out = np.empty((len(rates), len(cells)))
     for i, r in enumerate(rates):
         out[i] = r[points[..., 0], points[..., 1], points[..., 2]].sum(axis=1) * dt
+    if model.path == "worst":
+        apart = _per_axis_points(model, s, cells, fractions)
+        for i, r in enumerate(rates):
+            out[i] = np.maximum(out[i], r[apart[..., 0], apart[..., 1], apart[..., 2]].sum(axis=1) * dt)
     return out
+
+
+def _per_axis_points(model: TripModel, s: NDArray[np.float64], cells: NDArray[np.intp],
+                     fractions: NDArray[np.float64]) -> NDArray[np.intp]:
+    """(N, S, 3) grid poses at the same S times as the straight line when the plane move and the layer
+    change start together and each ends at its own pace (module docstring)."""
+    steps = np.asarray(model.steps_rad)
+    d = (cells - s) * steps
+    t_plane = np.hypot(d[:, 1], d[:, 2]) / model.speed_rad_s
+    t_ar = np.abs(d[:, 0]) / model.rotation_rad_s
+    tau = fractions[None, :] * np.maximum(t_plane, t_ar)[:, None]  # (N, S) [s]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f_plane = np.where(t_plane[:, None] > 0, np.clip(tau / t_plane[:, None], 0.0, 1.0), 1.0)
+        f_ar = np.where(t_ar[:, None] > 0, np.clip(tau / t_ar[:, None], 0.0, 1.0), 1.0)
+    frac = np.stack([f_ar, f_plane, f_plane], axis=-1)  # (N, S, 3) in index order (ar, se, pe)
+    return np.rint(s + (cells - s)[:, None, :] * frac).astype(np.intp)
 
 
 def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowances: list[float],
