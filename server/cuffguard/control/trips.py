@@ -25,7 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.control.fatigue_grid import GridAxes
 from cuffguard.control.regions import Labelling, connected_to, label_layers
@@ -62,10 +62,16 @@ class TripModel:
         span = [(n - 1) * s for n, s in zip(shape, self.steps_rad, strict=True)]
         return max(float(np.hypot(span[1], span[2])) / self.speed_rad_s, span[0] / self.rotation_rad_s)
 
-    def durations_s(self, start: tuple[int, int, int], cells: NDArray[np.intp]) -> NDArray[np.float64]:
-        """Trip durations [s] from grid index ``start`` to each of ``cells`` (N, 3) grid indices."""
+    def axis_times_s(self, start: ArrayLike,
+                     cells: NDArray[np.intp]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """How long [s] the plane move and the layer change from grid index ``start`` to each of ``cells``
+        (N, 3) grid indices take, each at its own speed."""
         d = (cells - np.asarray(start)) * np.asarray(self.steps_rad)
-        return np.maximum(np.hypot(d[:, 1], d[:, 2]) / self.speed_rad_s, np.abs(d[:, 0]) / self.rotation_rad_s)
+        return np.hypot(d[:, 1], d[:, 2]) / self.speed_rad_s, np.abs(d[:, 0]) / self.rotation_rad_s
+
+    def durations_s(self, start: ArrayLike, cells: NDArray[np.intp]) -> NDArray[np.float64]:
+        """Trip durations [s] from grid index ``start`` to each of ``cells`` (N, 3) grid indices."""
+        return np.maximum(*self.axis_times_s(start, cells))
 
 
 def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], cells: NDArray[np.intp],
@@ -78,25 +84,22 @@ def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], ce
     samples = max(model.samples, int(np.abs(cells - s).max(initial=0)))
     fractions = (np.arange(samples) + 0.5) / samples
     points = np.rint(s + (cells - s)[:, None, :] * fractions[None, :, None]).astype(np.intp)  # (N, S, 3)
-    dt = model.durations_s(start, cells) / samples
+    t_plane, t_ar = model.axis_times_s(s, cells)
+    dt = np.maximum(t_plane, t_ar) / samples
     out = np.empty((len(rates), len(cells)))
     for i, r in enumerate(rates):
         out[i] = r[points[..., 0], points[..., 1], points[..., 2]].sum(axis=1) * dt
     if model.path == "worst":
-        apart = _per_axis_points(model, s, cells, fractions)
+        apart = _per_axis_points(s, cells, fractions, t_plane, t_ar)
         for i, r in enumerate(rates):
             out[i] = np.maximum(out[i], r[apart[..., 0], apart[..., 1], apart[..., 2]].sum(axis=1) * dt)
     return out
 
 
-def _per_axis_points(model: TripModel, s: NDArray[np.float64], cells: NDArray[np.intp],
-                     fractions: NDArray[np.float64]) -> NDArray[np.intp]:
-    """(N, S, 3) grid poses at the same S times as the straight line when the plane move and the layer
-    change start together and each ends at its own pace (module docstring)."""
-    steps = np.asarray(model.steps_rad)
-    d = (cells - s) * steps
-    t_plane = np.hypot(d[:, 1], d[:, 2]) / model.speed_rad_s
-    t_ar = np.abs(d[:, 0]) / model.rotation_rad_s
+def _per_axis_points(s: NDArray[np.float64], cells: NDArray[np.intp], fractions: NDArray[np.float64],
+                     t_plane: NDArray[np.float64], t_ar: NDArray[np.float64]) -> NDArray[np.intp]:
+    """(N, S, 3) grid poses at the same S times as the straight line when the plane move (``t_plane``
+    [s]) and the layer change (``t_ar``) start together and each ends at its own pace (module docstring)."""
     tau = fractions[None, :] * np.maximum(t_plane, t_ar)[:, None]  # (N, S) [s]
     with np.errstate(divide="ignore", invalid="ignore"):
         f_plane = np.where(t_plane[:, None] > 0, np.clip(tau / t_plane[:, None], 0.0, 1.0), 1.0)

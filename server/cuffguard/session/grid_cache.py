@@ -16,10 +16,14 @@ import os
 import pathlib
 import sys
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cuffguard.control.fatigue_grid import GridAxes, StaticForceGrid, build_static_grid
+
+if TYPE_CHECKING:
+    from cuffguard.muscles.table import GeometryTable
 
 #: /2: the grid holds the active (contractile) fibre forces, the fatigue model's input; /1 held the
 #: total force incl. passive tension, which "fatigued" stretched but inactive muscles.
@@ -76,8 +80,10 @@ def _load(path: pathlib.Path, key: str) -> StaticForceGrid | None:
 
 def _locate(axes: GridAxes | None, table_path: str | os.PathLike | None, solver_options: object | None,
             groups: Mapping[str, tuple[str, ...]] | None, directory: str | os.PathLike | None,
-            force: str) -> tuple[GridAxes, dict[str, tuple[str, ...]], object, str, pathlib.Path]:
-    """(axes, groups, options, key, cache path) of the grid these arguments describe."""
+            force: str, table: GeometryTable | None = None,
+            ) -> tuple[GridAxes, dict[str, tuple[str, ...]], object, str, pathlib.Path]:
+    """(axes, groups, options, key, cache path) of the grid these arguments describe; ``table`` the
+    geometry table when the caller has it loaded (loading and hashing it takes ≈ 0.25 s)."""
     if force not in ("active", "total"):
         raise ValueError(f"force must be 'active' or 'total', got {force!r}")
     from cuffguard.modeltools.table_io import load_table
@@ -87,7 +93,7 @@ def _locate(axes: GridAxes | None, table_path: str | os.PathLike | None, solver_
     axes = axes or GridAxes.thesis()
     groups = dict(groups or PROTECTED_GROUPS)
     options = solver_options or RMROptions()
-    table = load_table(table_path)
+    table = table if table is not None else load_table(table_path)
     # The active grid keeps its key (existing caches stay valid); the total one gets its own.
     key = grid_key(table.content_hash, axes, groups, repr(options) + ("" if force == "active" else "|total"))
     path = pathlib.Path(directory) if directory is not None else cache_dir()
@@ -95,10 +101,10 @@ def _locate(axes: GridAxes | None, table_path: str | os.PathLike | None, solver_
 
 
 def cached_grid(axes: GridAxes | None = None, directory: str | os.PathLike | None = None,
-                ) -> tuple[StaticForceGrid | None, str]:
+                table: GeometryTable | None = None) -> tuple[StaticForceGrid | None, str]:
     """The default table's active-force grid over ``axes`` from the cache (None when it is not stored)
-    and its key."""
-    *_, key, path = _locate(axes, None, None, None, directory, "active")
+    and its key; ``table``: the default table, if the caller has loaded it."""
+    *_, key, path = _locate(axes, None, None, None, directory, "active", table)
     return (_load(path, key) if path.exists() else None), key
 
 

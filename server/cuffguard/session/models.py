@@ -110,10 +110,10 @@ class ModelStore:
             from cuffguard.session.grid_cache import cached_grid, load_or_build_grid
 
             axes = GridAxes.thesis(np.deg2rad(self.resolution_deg))
-            grid, key = cached_grid(axes)
+            self._table = load_table()
+            grid, key = cached_grid(axes, table=self._table)
             if grid is None:  # a first build (about a minute of solves) runs off the server's GIL
                 grid, key = run_in_process(load_or_build_grid, axes, progress=False)
-            self._table = load_table()
             self.grid, self.params = grid, thesis_params(names=grid.names)
             self.versions = {"table_hash": self._table.content_hash, "grid_key": key,
                              "grid_resolution_deg": self.resolution_deg, "bundles": list(grid.names)}

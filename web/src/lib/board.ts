@@ -33,6 +33,13 @@ export function layerMarks(cells: number[]): string {
   return `linear-gradient(to right, ${stops.join(", ")})`;
 }
 
+/** Paint a layer bar element (the patient's page, the clinician's mirror) with the marks; its
+ *  `data-purple` lists the marked layers (what a test or a screen reader can read). */
+export function markLayerBar(bar: HTMLElement, cells: number[]): void {
+  bar.style.background = layerMarks(cells);
+  bar.dataset.purple = cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
+}
+
 /** Where on the layer bar layer `layer` of `n` is [%]: the middle of its own mark. */
 export function layerMarkPos(layer: number, n: number): string {
   return `${((layer + 0.5) / Math.max(1, n)) * 100}%`;

@@ -2,7 +2,7 @@
 // fed by WS /api/v1/play/{token}. Laptop mode: the pointer moves the player and the arrow keys
 // change the layer. Robot/camera mode: the arm drives the player and this page only shows it — unless
 // the session lets the browser send pose intents from the pointer (frame.browser_intent).
-import { BoardRenderer, type BoardData, layerMarkPos, layerMarks } from "../lib/board";
+import { BoardRenderer, type BoardData, layerMarkPos, markLayerBar } from "../lib/board";
 import type { BoardMsg, PlayFrame, PlayInput, PlayMessage } from "../lib/messages";
 import { animate, Latest } from "../lib/store";
 import { LiveSocket } from "../lib/ws";
@@ -120,8 +120,7 @@ function hud(f: PlayFrame): void {
   const cells: number[] = b?.layer_cells ?? [];  // a server from before 2026-12-18 sends none: no marks
   if (b && b !== markedBoard && cells.length === f.n_layers) {
     markedBoard = b;
-    bar.style.background = layerMarks(cells);
-    bar.dataset.purple = cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
+    markLayerBar(bar, cells);
   }
   const laptopish = driving(f) !== "none";
   $("layer-up").hidden = !laptopish;

@@ -1,7 +1,7 @@
 // The game mirror: the same BoardRenderer the patient's page uses, fed by the clinician's frames, and
 // the same layer bar (the layers that have purple now, and the patient's layer on it).
 import { useEffect, useRef } from "preact/hooks";
-import { BoardRenderer, type BoardData, layerMarkPos, layerMarks, type Pieces } from "../../lib/board";
+import { BoardRenderer, type BoardData, layerMarkPos, markLayerBar, type Pieces } from "../../lib/board";
 import { animate } from "../../lib/store";
 
 export interface MirrorSource { board: () => BoardData | null; pieces: () => Pieces | null }
@@ -23,10 +23,7 @@ export function Mirror({ source, label, id }: { source: MirrorSource; label: str
         const cells = (b as Partial<BoardData>).layer_cells;
         if (marks) {
           marks.hidden = !cells;
-          if (cells) {
-            marks.style.background = layerMarks(cells);
-            marks.dataset.purple = cells.flatMap((c, k) => (c > 0 ? [k] : [])).join(" ");
-          }
+          if (cells) markLayerBar(marks, cells);
         }
       }
       if (marks && p) marks.style.setProperty("--pos", layerMarkPos(p.layer, p.n_layers));
