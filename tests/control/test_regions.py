@@ -189,3 +189,23 @@ def test_region_at_is_the_cells_own_component_in_its_layer(m: np.ndarray, data: 
     assert not out[others].any()
     own = next(c for c in _components(m[cell[0]]) if cell[1:] in c)
     assert set(zip(*np.nonzero(out[cell[0]]), strict=True)) == own
+
+
+@settings(max_examples=150, deadline=None)
+@given(arrays(np.bool_, st.tuples(st.integers(0, 5), st.integers(1, 9), st.integers(1, 9))))
+def test_labelling_is_scipys_labels_in_scipys_order(m: np.ndarray) -> None:
+    """The balancer's labelling (cc3d) must number regions exactly as scipy.ndimage.label does: the boards
+    keep the first region found on ties, and whole games were checked against scipy's boards."""
+    from scipy import ndimage
+
+    in_plane = np.zeros((3, 3, 3), dtype=bool)
+    in_plane[1] = True
+    labels, n = label_layers(m)
+    expected, n_expected = ndimage.label(m, structure=in_plane)
+    assert n == n_expected
+    np.testing.assert_array_equal(labels, expected)
+    assert labels.dtype == np.int32
+    if m.any():
+        start = tuple(np.argwhere(m)[0])
+        across, _ = ndimage.label(m, structure=np.ones((3, 3, 3), dtype=bool))
+        np.testing.assert_array_equal(reachable_from(m, start), across == across[start])

@@ -138,7 +138,10 @@ def _ratio_board(f: Frame, reach: Mask | None, widened: int, tol: float, margin:
         return None
     band = _kept_near(band, f.near_rest, cfg.min_cells)  # rule 8: m's last approach next to where it will rest
     values = 0.5 * (1.0 - f.overshoot / bound) + 0.5 * normalise(f.g_n, band)
-    for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), _restricted(f, band, reach)):
+    offered = _restricted(f, band, reach)
+    if not _may_play(offered, None, cfg.ratio_min_cells):
+        return None  # every candidate is a part of it and no layer has enough cells: skip the labelling
+    for cells, labels in _candidates(f, (z[f.n] + margin, z[f.m] + margin), offered):
         labels = _labelled(cells, labels, f.base.largest_region)
         if not _may_play(cells, labels, cfg.ratio_min_cells):
             continue
@@ -173,8 +176,8 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
     # Once m is done the widening often leaves this board unchanged within the safe cells: the same mask
     # and allowances fail the same way, so they are not labelled and priced again (≈ 1 ms a step).
     key = (np.packbits(rest).tobytes(), *allowances)
-    if key in failed:
-        return None
+    if key in failed or not _may_play(rest, None, cfg.min_cells):
+        return None  # as in _ratio_board: no layer of the mask has enough cells for any candidate
     for cells, labels in _candidates(f, allowances, rest):
         labels = _labelled(cells, labels, f.base.largest_region)
         if not _may_play(cells, labels, cfg.min_cells):

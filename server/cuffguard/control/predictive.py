@@ -144,9 +144,15 @@ def predicted_overshoot(g_n: NDArray[np.float64], g_m: NDArray[np.float64], z_n:
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         t_n, t_m = z_n / g_n, z_m / g_m
-        first_rate = np.where(t_n <= t_m, g_n, g_m)
-        o = first_rate * np.abs(t_n - t_m) + np.maximum(g_n, g_m) * sample_time_s
-    return np.where((g_n > 0) & (g_m > 0), o, np.inf)
+        o = np.where(t_n <= t_m, g_n, g_m)  # the first to arrive's rate
+        # In place (every update computes this on the whole grid): o·|t_n − t_m| + max(g_n, g_m)·sample time.
+        np.subtract(t_n, t_m, out=t_n)
+        o *= np.abs(t_n, out=t_n)
+        last = np.maximum(g_n, g_m, out=t_m)
+        last *= sample_time_s
+        o += last
+    o[~((g_n > 0) & (g_m > 0))] = np.inf
+    return o
 
 
 def predictive_balance(

@@ -3,22 +3,28 @@
 The thesis removes the points not attached to the largest area of each layer with DBSCAN. On a regular
 grid, DBSCAN with ``eps`` equal to one grid step and ``min_samples = 1`` *is* connected-component
 labelling (every allowed point is a core point and neighbours within one step are density-reachable),
-so we label components with :func:`scipy.ndimage.label`: exact, deterministic, parameter-free and one
-C call for all layers at once (well under a millisecond on the default grid). Connectivity is 8-way
-within a layer (the player's dot moves diagonally too) and none across layers (each layer is its own
-game background). :func:`reachable_from` labels across layers instead: which cells a player can reach
-from their own through a given set of cells (the predictive balancer's safe trips).
+so we label components: exact, deterministic, parameter-free and one C call for all layers at once.
+Connectivity is 8-way within a layer (the player's dot moves diagonally too) and none across layers
+(each layer is its own game background). :func:`reachable_from` labels across layers instead: which
+cells a player can reach from their own through a given set of cells (the predictive balancer's safe
+trips).
+
+The labelling is ``cc3d`` (connected-components-3d), not :func:`scipy.ndimage.label`: it gives the same
+labels in the same scan order (tested against scipy) in about half the time per layer labelling and a
+seventh of it across layers, and a balancer update in the end game labels five to ten masks. Layers
+are labelled apart by putting an empty layer between every two (26-connectivity then links cells
+within a layer only).
 """
 
 from __future__ import annotations
 
+import cc3d
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-# In-plane 8-connectivity, no links between layers (axis 0).
-_STRUCTURE = np.zeros((3, 3, 3), dtype=bool)
-_STRUCTURE[1] = True
+# In-plane 8-connectivity (one layer, :func:`region_at`).
+_STRUCTURE_2D = np.ones((3, 3), dtype=bool)
 # Full 26-connectivity for the player's trips (:func:`reachable_from`): layer and plane change together.
 _STRUCTURE_3D = np.ones((3, 3, 3), dtype=bool)
 
@@ -112,9 +118,30 @@ def _nearest_labels(labels: NDArray[np.int32], cell: tuple[int, int], sizes: NDA
 
 
 def label_layers(mask: NDArray[np.bool_]) -> Labelling:
-    """Connected regions of every layer (in-plane 8-connectivity, none across layers): labels, count."""
-    labels, n = ndimage.label(mask, structure=_STRUCTURE)
-    return labels, int(n)
+    """Connected regions of every layer (in-plane 8-connectivity, none across layers): labels, count;
+    numbered in scan order (module docstring)."""
+    layers, rows, cols = mask.shape
+    apart = np.zeros((max(2 * layers - 1, 0), rows, cols), dtype=bool)
+    apart[::2] = mask
+    labels, n = _label_3d(apart)
+    return np.ascontiguousarray(labels[::2]), n
+
+
+def _label_3d(mask: NDArray[np.bool_]) -> Labelling:
+    """26-connected components of a 3-D mask, numbered in scan order like :func:`scipy.ndimage.label`.
+
+    cc3d 4.1 fails on some masks with an axis of length 1 ("cannot be mapped to union-find array"), so
+    such an axis gets an empty second slice: at the end of the axis it changes neither the components
+    nor the scan order of the cells."""
+    if mask.size == 0:
+        return np.zeros(mask.shape, dtype=np.int32), 0
+    if min(mask.shape) == 1:
+        padded = np.zeros(tuple(max(k, 2) for k in mask.shape), dtype=bool)
+        padded[tuple(slice(0, k) for k in mask.shape)] = mask
+        labels, n = _label_3d(padded)
+        return np.ascontiguousarray(labels[tuple(slice(0, k) for k in mask.shape)]), n
+    found, n = cc3d.connected_components(mask, connectivity=26, return_N=True, out_dtype=np.uint32)
+    return found.view(np.int32), int(n)  # < 2**31 labels: the same values
 
 
 def restrict_labels(labels: Labelling, cells: NDArray[np.bool_]) -> Labelling:
@@ -129,7 +156,7 @@ def reachable_from(safe: NDArray[np.bool_], start: tuple[int, int, int]) -> NDAr
     and moves in the plane at once); None when ``start`` itself is not safe (nothing to restrict)."""
     if not safe[start]:
         return None
-    labels, _ = ndimage.label(safe, structure=_STRUCTURE_3D)
+    labels, _ = _label_3d(safe)
     return labels == labels[start]
 
 
@@ -138,7 +165,7 @@ def region_at(mask: NDArray[np.bool_], cell: tuple[int, int, int]) -> NDArray[np
     all False when ``cell`` is not in ``mask``."""
     out = np.zeros(mask.shape, dtype=bool)
     if mask[cell]:
-        labels, _ = ndimage.label(mask[cell[0]], structure=_STRUCTURE[1])
+        labels, _ = ndimage.label(mask[cell[0]], structure=_STRUCTURE_2D)
         out[cell[0]] = labels == labels[cell[1:]]
     return out
 
@@ -146,7 +173,7 @@ def region_at(mask: NDArray[np.bool_], cell: tuple[int, int, int]) -> NDArray[np
 def connected_to(target: NDArray[np.bool_], through: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """Cells of ``through`` from which ``target`` can be reached through ``through`` cells (26-connected
     as :func:`reachable_from`; a component counts when it touches ``target`` or one of its neighbours)."""
-    labels, _ = ndimage.label(through, structure=_STRUCTURE_3D)
+    labels, _ = _label_3d(through)
     touching = np.unique(labels[ndimage.binary_dilation(target, structure=_STRUCTURE_3D)])
     return np.isin(labels, touching[touching > 0])
 

@@ -82,30 +82,52 @@ def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], ce
     s = np.asarray(start, dtype=float)
     # At least one sample per grid step of the longest trip, so a one-cell hot wall is never skipped.
     samples = max(model.samples, int(np.abs(cells - s).max(initial=0)))
-    fractions = (np.arange(samples) + 0.5) / samples
-    points = np.rint(s + (cells - s)[:, None, :] * fractions[None, :, None]).astype(np.intp)  # (N, S, 3)
+    fractions = (np.arange(samples) + 0.5)[None, :] / samples
+    d = cells - s
     t_plane, t_ar = model.axis_times_s(s, cells)
     dt = np.maximum(t_plane, t_ar) / samples
+    # Flat indices into the raveled grids: one take per grid instead of a three-array fancy index
+    # (≈ 4× faster on the slowest updates, same values in the same order).
+    flat = [r.reshape(-1) for r in rates]
+    strides = _strides(rates[0].shape)
+    line = _flat_points(s, d, (fractions, fractions, fractions), strides)
     out = np.empty((len(rates), len(cells)))
-    for i, r in enumerate(rates):
-        out[i] = r[points[..., 0], points[..., 1], points[..., 2]].sum(axis=1) * dt
+    for i, r in enumerate(flat):
+        out[i] = r.take(line).sum(axis=1) * dt
     if model.path == "worst":
-        apart = _per_axis_points(s, cells, fractions, t_plane, t_ar)
-        for i, r in enumerate(rates):
-            out[i] = np.maximum(out[i], r[apart[..., 0], apart[..., 1], apart[..., 2]].sum(axis=1) * dt)
+        apart = _flat_points(s, d, _per_axis_fractions(fractions, t_plane, t_ar), strides)
+        for i, r in enumerate(flat):
+            out[i] = np.maximum(out[i], r.take(apart).sum(axis=1) * dt)
     return out
 
 
-def _per_axis_points(s: NDArray[np.float64], cells: NDArray[np.intp], fractions: NDArray[np.float64],
-                     t_plane: NDArray[np.float64], t_ar: NDArray[np.float64]) -> NDArray[np.intp]:
-    """(N, S, 3) grid poses at the same S times as the straight line when the plane move (``t_plane``
-    [s]) and the layer change (``t_ar``) start together and each ends at its own pace (module docstring)."""
-    tau = fractions[None, :] * np.maximum(t_plane, t_ar)[:, None]  # (N, S) [s]
+def _strides(shape: tuple[int, ...]) -> tuple[int, int, int]:
+    """Element strides of a C-ordered (layers, rows, cols) grid."""
+    return shape[1] * shape[2], shape[2], 1
+
+
+def _flat_points(s: NDArray[np.float64], d: NDArray[np.float64],
+                 fractions: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+                 strides: tuple[int, int, int]) -> NDArray[np.intp]:
+    """(N, S) flat grid indices of the nearest poses at ``s + d·f`` per index axis (ar, se, pe), with
+    ``fractions`` f per axis, each (N, S) or (1, S)."""
+    out = np.zeros(np.broadcast_shapes(d[:, :1].shape, *(f.shape for f in fractions)), dtype=np.intp)
+    for axis, (f, stride) in enumerate(zip(fractions, strides, strict=True)):
+        out += np.rint(s[axis] + d[:, axis : axis + 1] * f).astype(np.intp) * stride
+    return out
+
+
+def _per_axis_fractions(fractions: NDArray[np.float64], t_plane: NDArray[np.float64],
+                        t_ar: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                            NDArray[np.float64]]:
+    """Per index axis (ar, se, pe), the (N, S) fractions of the way done at the straight line's S times
+    when the plane move (``t_plane`` [s]) and the layer change (``t_ar``) start together and each ends
+    at its own pace (module docstring)."""
+    tau = fractions * np.maximum(t_plane, t_ar)[:, None]  # (N, S) [s]
     with np.errstate(divide="ignore", invalid="ignore"):
         f_plane = np.where(t_plane[:, None] > 0, np.clip(tau / t_plane[:, None], 0.0, 1.0), 1.0)
         f_ar = np.where(t_ar[:, None] > 0, np.clip(tau / t_ar[:, None], 0.0, 1.0), 1.0)
-    frac = np.stack([f_ar, f_plane, f_plane], axis=-1)  # (N, S, 3) in index order (ar, se, pe)
-    return np.rint(s + (cells - s)[:, None, :] * frac).astype(np.intp)
+    return f_ar, f_plane, f_plane
 
 
 def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowances: list[float],
@@ -127,11 +149,11 @@ def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowa
         return mask, 0.0
     labels, n = label_layers(mask) if labelled is None else labelled
     sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    if int(sizes[1:].max(initial=0)) < min_cells:
+        return mask, float("inf")  # no region big enough (most failed widening steps end here)
     big = labels > 0
     big[big] = sizes[labels[big]] >= min_cells
     cells = np.argwhere(big)
-    if cells.size == 0:
-        return mask, float("inf")
     ids = labels[tuple(cells.T)]
     cells, ids = _nearest_per_region(cells, ids, model.durations_s(start, cells), NEAREST_PER_REGION)
     gains = trip_gains(rates, start, cells, model)
