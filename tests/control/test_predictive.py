@@ -396,3 +396,28 @@ def test_finish_in_place_keeps_the_players_region_when_the_trip_would_cost_the_d
     clear = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips,
                                sample_time_s=1 / 3)
     assert not clear.allowed[0, :, :4].any() and clear.allowed[0, :, 9:].all()
+
+
+def test_the_last_groups_trip_is_priced_once_the_other_is_done() -> None:
+    from cuffguard.control.trips import TripModel
+
+    # One layer, 3 × 21 poses. The infraspinatus is done and rests everywhere. The supraspinatus needs
+    # 0.004 and loads slowly (0.002/s, within the finish guard) at columns 0–3 and 17–20; columns 5–7 load
+    # it at 0.05/s, and the player stands at column 9, where it does not load. Columns 0–3 are nearer,
+    # but the way there crosses the fast band: ≈ 0.4 s at 0.05/s, 0.02, which would end the game 0.016
+    # over its target on the way.
+    g_s = np.zeros((1, 3, 21))
+    g_s[0, :, 0:4] = g_s[0, :, 17:21] = 0.002
+    g_s[0, :, 5:8] = 0.05
+    g_i = np.full((1, 3, 21), -0.001)
+    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
+    levels = {"infraspinatus": 0.2, "supraspinatus": 0.196}
+    valid = np.ones(g_s.shape, dtype=bool)
+    step5 = np.radians(5.0)
+    trips, anchor = TripModel((step5, step5, step5)), (0, 1, 9)
+    base = dict(min_cells=12, ratio_min_cells=12, robustness=0.0, safe_reach=False, waypoints=False)
+    unpriced = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base, price_finish_trip=False),
+                                  anchor=anchor, trips=trips)
+    assert unpriced.mode == "rest_other" and unpriced.allowed[0, :, :4].all() and not unpriced.allowed[0, :, 17:].any()
+    priced = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips)
+    assert priced.mode == "rest_other" and priced.allowed[0, :, 17:].all() and not priced.allowed[0, :, :4].any()

@@ -170,7 +170,9 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
     if not rest.any():
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
-    n_allow = z[f.n] + margin if z[f.m] > 0 else np.inf  # once m is done, n's crossing ends the game
+    # Once m is done, n's crossing ends the game, so n's trip gain was free; rule 12 prices it too (the
+    # sample in which n crosses on a fast pose on the way is the overshoot).
+    n_allow = z[f.n] + margin if z[f.m] > 0 or cfg.price_finish_trip else np.inf
     rest = _restricted(f, _kept_near(rest, f.near_handover, cfg.min_cells), reach)  # rule 10, then rule 5
     allowances = (n_allow, max(z[f.m], 0.0) + rest_margin)
     # Once m is done the widening often leaves this board unchanged within the safe cells: the same mask
@@ -215,7 +217,7 @@ def _finish_in_place(f: Frame, rest: Mask, m_rests: Mask, margin: float, rest_ma
     """Rule 11: once m is done and the player stands off the finish-guarded rest board, keep the player's
     own region of the rest board guarded for one fatigue sample instead, when n's excess at the player's
     pose within the finish guard is smaller than the cheapest trip to the finish-guarded board would
-    cost (rule 6's price: the most a group's trip gain exceeds its allowance)."""
+    cost (rule 6's price: the most a group's trip gain exceeds its allowance; n's counts too with rule 12)."""
     a, cfg, z = f.anchor, f.config, f.z
     if a is None or f.trips is None or rest[a]:
         return rest
@@ -223,7 +225,8 @@ def _finish_in_place(f: Frame, rest: Mask, m_rests: Mask, margin: float, rest_ma
     if np.count_nonzero(own) < cfg.min_cells:
         return rest
     in_place = max(0.0, float(f.p_n[a]) * f.finish_guard_s - z[f.n] - margin)
-    _, trip = affordable(rest, [f.p_n, f.p_m], [np.inf, rest_margin], a, f.trips, cfg.margin, cfg.min_cells)
+    n_allow = z[f.n] + margin if cfg.price_finish_trip else np.inf
+    _, trip = affordable(rest, [f.p_n, f.p_m], [n_allow, rest_margin], a, f.trips, cfg.margin, cfg.min_cells)
     return rest | own if in_place < trip else rest
 
 

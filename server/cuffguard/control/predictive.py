@@ -111,6 +111,13 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    price of the cheapest trip to a finish-guarded region. Unpriced, always finishing in place moved the
    overshoot to the last group instead (0.80:0.15 and 0.45:0.20 worse).
 
+12. **The last group's trip is priced too** (``price_finish_trip``). Once m is done, rule 6 priced a
+   trip by m's gain only: n's crossing ends the game, so its gain on the way looked free. But the game
+   ends at the fatigue sample after n crosses, and a trip over poses loading n at 0.02–0.03/s crosses
+   with a sample of up to 0.01 (traced 0.45:0.20 game, 2026-12-18: the rest board flipped every sample
+   between two far regions, the player turned back and forth over such poses, −0.009). Now n's trip
+   gain counts against its need + margin, in the rest board's pricing and in rule 11's trip price.
+
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.
 """

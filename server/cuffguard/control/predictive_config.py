@@ -32,7 +32,8 @@ class PredictiveConfig:
     approach stays once it is within ``pre_position`` of its target, when its target is at least
     ``handover_ratio`` times the other's; ``finish_in_place`` item 11: once one group is done, the
     player's own region stays when finishing there is predicted cheaper than the trip the finish guard
-    would send them on."""
+    would send them on; ``price_finish_trip`` item 12: once one group is done, the other's trip gain is
+    priced against its need + margin as well."""
 
     tolerance: float = 0.15
     guard_s: float = 3.0
@@ -65,6 +66,7 @@ class PredictiveConfig:
     handover_cells: int = 3
     handover_ratio: float = 3.0
     finish_in_place: bool = True
+    price_finish_trip: bool = True
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1

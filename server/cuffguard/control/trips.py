@@ -87,7 +87,7 @@ def trip_gains(rates: list[NDArray[np.float64]], start: tuple[int, int, int], ce
     t_plane, t_ar = model.axis_times_s(s, cells)
     dt = np.maximum(t_plane, t_ar) / samples
     # Flat indices into the raveled grids: one take per grid instead of a three-array fancy index
-    # (≈ 4× faster on the slowest updates, same values in the same order).
+    # (≈ 3× faster on the slowest updates, same values in the same order).
     flat = [r.reshape(-1) for r in rates]
     strides = _strides(rates[0].shape)
     line = _flat_points(s, d, (fractions, fractions, fractions), strides)
