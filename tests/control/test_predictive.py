@@ -39,6 +39,21 @@ def _constant_grid(infra_n: float, supra_n: float):
                              ("I", "S"), groups)
 
 
+def _end_game(g_i: np.ndarray, g_s: np.ndarray, supra_level: float, anchor: tuple[int, int, int], min_cells: int,
+              **config: object):
+    """One balance with the infraspinatus done (rates ``g_i``, ``g_s`` [1/s] on one layer), 5° trips from
+    ``anchor``, no robustness, safe trips or waypoints (the end-game rule tests' set-up)."""
+    from cuffguard.control.trips import TripModel
+
+    step5 = np.radians(5.0)
+    cfg = PredictiveConfig(min_cells=min_cells, ratio_min_cells=min_cells, robustness=0.0, safe_reach=False,
+                           waypoints=False, **config)  # type: ignore[arg-type]
+    return predictive_balance({"infraspinatus": g_i, "supraspinatus": g_s},
+                              {"infraspinatus": 0.2, "supraspinatus": supra_level}, TARGETS,
+                              np.ones(g_s.shape, dtype=bool), cfg, anchor=anchor,
+                              trips=TripModel((step5, step5, step5)), sample_time_s=1 / 3)
+
+
 def test_predicted_overshoot_by_hand() -> None:
     g_n = np.array([0.02, 0.01, 0.01, -0.001])
     g_m = np.array([0.01, 0.01, 0.004, 0.01])
@@ -365,8 +380,6 @@ def test_the_region_the_player_stands_in_stays_whole_under_the_safe_trips() -> N
 
 
 def test_finish_in_place_keeps_the_players_region_when_the_trip_would_cost_the_done_group_more() -> None:
-    from cuffguard.control.trips import TripModel
-
     # One layer, 3 × 13 poses. The infraspinatus is done and rests at columns 0–3 and 9–12; columns 4–8
     # load it at 0.05/s (a wall). The supraspinatus needs 0.003: at columns 0–3, where the player stands,
     # it loads at 0.01/s (0.0033 per 1/3 s sample, within need + margin; 0.01 over the 1 s finish guard,
@@ -375,32 +388,22 @@ def test_finish_in_place_keeps_the_players_region_when_the_trip_would_cost_the_d
     g_s[0, :, 0:4] = 0.01
     g_i = np.full((1, 3, 13), -0.001)
     g_i[0, :, 4:9] = 0.05
-    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
-    levels = {"infraspinatus": 0.2, "supraspinatus": 0.197}
-    valid = np.ones(g_s.shape, dtype=bool)
-    step5 = np.radians(5.0)
-    trips, anchor = TripModel((step5, step5, step5)), (0, 1, 1)
-    base = dict(min_cells=6, ratio_min_cells=6, robustness=0.0, safe_reach=False, waypoints=False)
+    anchor = (0, 1, 1)
     # Without rule 11 the finish guard sends the player over the wall (≈ 0.4 s at 0.05/s: 0.02 for the
     # done infraspinatus) to columns 9–12.
-    off = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base, finish_in_place=False),
-                             anchor=anchor, trips=trips, sample_time_s=1 / 3)
+    off = _end_game(g_i, g_s, 0.197, anchor, 6, finish_in_place=False)
     assert off.mode == "rest_other" and not off.allowed[0, :, :4].any() and off.allowed[0, :, 9:].all()
     # Finishing in place costs the supraspinatus at most 0.01 − 0.003 − 0.002 = 0.005 over its target,
     # less than the trip's price for the infraspinatus: the player's region stays.
-    on = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips,
-                            sample_time_s=1 / 3)
+    on = _end_game(g_i, g_s, 0.197, anchor, 6)
     assert on.mode == "rest_other" and on.allowed[0, :, :4].all()
     # With the wall gone the trip is free, and the finish guard's region wins again.
     g_i[0, :, 4:9] = -0.001
-    clear = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips,
-                               sample_time_s=1 / 3)
+    clear = _end_game(g_i, g_s, 0.197, anchor, 6)
     assert not clear.allowed[0, :, :4].any() and clear.allowed[0, :, 9:].all()
 
 
 def test_the_last_groups_trip_is_priced_once_the_other_is_done() -> None:
-    from cuffguard.control.trips import TripModel
-
     # One layer, 3 × 21 poses. The infraspinatus is done and rests everywhere. The supraspinatus needs
     # 0.004 and loads slowly (0.002/s, within the finish guard) at columns 0–3 and 17–20; columns 5–7 load
     # it at 0.05/s, and the player stands at column 9, where it does not load. Columns 0–3 are nearer,
@@ -410,14 +413,7 @@ def test_the_last_groups_trip_is_priced_once_the_other_is_done() -> None:
     g_s[0, :, 0:4] = g_s[0, :, 17:21] = 0.002
     g_s[0, :, 5:8] = 0.05
     g_i = np.full((1, 3, 21), -0.001)
-    rates = {"infraspinatus": g_i, "supraspinatus": g_s}
-    levels = {"infraspinatus": 0.2, "supraspinatus": 0.196}
-    valid = np.ones(g_s.shape, dtype=bool)
-    step5 = np.radians(5.0)
-    trips, anchor = TripModel((step5, step5, step5)), (0, 1, 9)
-    base = dict(min_cells=12, ratio_min_cells=12, robustness=0.0, safe_reach=False, waypoints=False)
-    unpriced = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base, price_finish_trip=False),
-                                  anchor=anchor, trips=trips)
+    unpriced = _end_game(g_i, g_s, 0.196, (0, 1, 9), 12, price_finish_trip=False)
     assert unpriced.mode == "rest_other" and unpriced.allowed[0, :, :4].all() and not unpriced.allowed[0, :, 17:].any()
-    priced = predictive_balance(rates, levels, TARGETS, valid, PredictiveConfig(**base), anchor=anchor, trips=trips)
+    priced = _end_game(g_i, g_s, 0.196, (0, 1, 9), 12)
     assert priced.mode == "rest_other" and priced.allowed[0, :, 17:].all() and not priced.allowed[0, :, :4].any()

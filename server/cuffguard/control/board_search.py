@@ -73,6 +73,14 @@ class Frame:
             return None
         return near_rest(self.g_m, self.p_n, self.valid, cfg, cfg.handover_cells)
 
+    def n_trip_allowance(self, margin: float) -> float:
+        """What n's trip gain is priced against [-]: its need + ``margin``. Once m is done, n's crossing
+        ends the game, so it used to be free (inf); rule 12 (``config.price_finish_trip``) prices it
+        anyway, since the sample in which n crosses on a fast pose on the way is the overshoot."""
+        if self.z[self.m] > 0 or self.config.price_finish_trip:
+            return self.z[self.n] + margin
+        return float("inf")
+
     @property
     def finish_guard_s(self) -> float:
         """Rule 9's horizon [s]: ``config.finish_guard_s``, at least one fatigue sample."""
@@ -170,11 +178,8 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
     if not rest.any():
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
-    # Once m is done, n's crossing ends the game, so n's trip gain was free; rule 12 prices it too (the
-    # sample in which n crosses on a fast pose on the way is the overshoot).
-    n_allow = z[f.n] + margin if z[f.m] > 0 or cfg.price_finish_trip else np.inf
     rest = _restricted(f, _kept_near(rest, f.near_handover, cfg.min_cells), reach)  # rule 10, then rule 5
-    allowances = (n_allow, max(z[f.m], 0.0) + rest_margin)
+    allowances = (f.n_trip_allowance(margin), max(z[f.m], 0.0) + rest_margin)
     # Once m is done the widening often leaves this board unchanged within the safe cells: the same mask
     # and allowances fail the same way, so they are not labelled and priced again (≈ 1 ms a step).
     key = (np.packbits(rest).tobytes(), *allowances)
@@ -225,8 +230,8 @@ def _finish_in_place(f: Frame, rest: Mask, m_rests: Mask, margin: float, rest_ma
     if np.count_nonzero(own) < cfg.min_cells:
         return rest
     in_place = max(0.0, float(f.p_n[a]) * f.finish_guard_s - z[f.n] - margin)
-    n_allow = z[f.n] + margin if cfg.price_finish_trip else np.inf
-    _, trip = affordable(rest, [f.p_n, f.p_m], [n_allow, rest_margin], a, f.trips, cfg.margin, cfg.min_cells)
+    _, trip = affordable(rest, [f.p_n, f.p_m], [f.n_trip_allowance(margin), rest_margin], a, f.trips, cfg.margin,
+                         cfg.min_cells)
     return rest | own if in_place < trip else rest
 
 
