@@ -4,12 +4,15 @@ An update = rescale the static grid by the current fatigue (rates of every pose)
 predictive criteria), largest region per layer, intensity map. Fatigue levels are drawn mid-game.
 With ``--games K`` the predictive balancer is also timed in K whole simulated games (the five default
 cases in turn, the simulated player, the static grid's forces as truth): the end game — rest boards,
-safe and priced trips, hand-overs — costs more than the mid-game trajectory ever reaches.
+safe and priced trips, hand-overs — costs more than the mid-game trajectory ever reaches. Those games'
+boards are also hashed (``predictive_game_boards_sha256``): the games depend on their seeds only, so a
+change meant to be exact (a speed-up, a refactor) must leave the hash as it was.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import time
 
 NAME = "balancer"
@@ -42,9 +45,11 @@ def _time(balancer, grid, updates: int, rng) -> list[float]:
     return out
 
 
-def _time_games(grid, params, games: int) -> tuple[list[float], int]:
+def _time_games(grid, params, games: int) -> tuple[list[float], int, str]:
     """Milliseconds per predictive-balancer update over ``games`` whole games (seeded, one process),
-    and the number of games that ended with the targets reached."""
+    the number of games that ended with the targets reached, and a SHA-256 of every board (mask and mode)."""
+    import numpy as np
+
     from cuffguard.commands.simulate import DEFAULT_CASES, parse_cases
     from cuffguard.control.fatigue_grid import forces_at
     from cuffguard.game.campaign import CampaignConfig, run_campaign
@@ -52,6 +57,7 @@ def _time_games(grid, params, games: int) -> tuple[list[float], int]:
     from cuffguard.game.rules import GameConfig
 
     times: list[float] = []
+    boards = hashlib.sha256()
 
     class TimedPipeline(Pipeline):
         def balance(self, q, t_s: float, force: bool = False) -> bool:
@@ -59,6 +65,8 @@ def _time_games(grid, params, games: int) -> tuple[list[float], int]:
             updated = super().balance(q, t_s, force)
             if updated:
                 times.append((time.perf_counter() - t0) * 1e3)
+                boards.update(np.packbits(self.out.allowed).tobytes())
+                boards.update(self.out.mode.encode())
             return updated
 
     cases = parse_cases(DEFAULT_CASES)
@@ -69,7 +77,7 @@ def _time_games(grid, params, games: int) -> tuple[list[float], int]:
         r = run_campaign(k, {"infraspinatus": infra, "supraspinatus": supra}, grid, params,
                          lambda q, qd: forces_at(grid, q), config, pipeline=TimedPipeline)
         completed += r.reason == "completed"
-    return times, completed
+    return times, completed, boards.hexdigest()
 
 
 def run(args: argparse.Namespace) -> dict:
@@ -90,11 +98,12 @@ def run(args: argparse.Namespace) -> dict:
         result[f"{kind}_update_ms_median"] = float(np.median(ms))
         result[f"{kind}_update_ms_p99"] = float(np.percentile(ms, 99))
     if args.games > 0:
-        times, completed = _time_games(grid, params, args.games)
+        times, completed, boards = _time_games(grid, params, args.games)
         game_ms = np.array(times)
         result.update(predictive_game_update_ms_median=float(np.median(game_ms)),
                       predictive_game_update_ms_p99=float(np.percentile(game_ms, 99)),
-                      predictive_game_updates=len(times), games=args.games, games_completed=completed)
+                      predictive_game_updates=len(times), games=args.games, games_completed=completed,
+                      predictive_game_boards_sha256=boards)
     result["balancer"] = args.balancer
     result["update_ms_median"] = result[f"{args.balancer}_update_ms_median"]
     result["update_ms_p99"] = result[f"{args.balancer}_update_ms_p99"]

@@ -30,7 +30,8 @@ class Frame:
     has the larger target by rule 10), ``m`` the other; needs ``z`` [-]; nominal ``g_*`` and pessimistic
     ``p_*`` rates [1/s] on the grid; ``overshoot`` the predicted overshoot per pose (None once m is done);
     ``slow_both`` the poses where neither group gains more than its need + margin within ``guard_s``;
-    ``anchor`` the player's grid index; ``targets`` [-] (rule 10's hand-over needs them)."""
+    ``anchor`` the player's grid index; ``targets`` [-] (rule 10's hand-over needs them); ``previous`` the
+    board the player was last shown (rule 14), None on the first update."""
 
     n: str
     m: str
@@ -48,6 +49,7 @@ class Frame:
     trips: TripModel | None
     config: PredictiveConfig
     targets: Mapping[str, float]
+    previous: Mask | None = None
 
     @property
     def ratio(self) -> float:
@@ -80,6 +82,17 @@ class Frame:
         if self.z[self.m] > 0 or self.config.price_finish_trip:
             return self.z[self.n] + margin
         return float("inf")
+
+    def m_trip_allowance(self, rest_margin: float) -> float:
+        """What m's trip gain is priced against on a rest board [-]: its need + ``rest_margin``, or only
+        ``rest_margin`` while n is caught up by need (equal targets, or ``config.sequential`` off) and
+        ``config.price_catch_up_rest`` is on (rule 13): there m's gain on the way widens the gap n has to
+        close, and m waits at its target for the rest of it."""
+        cfg, z = self.config, self.z
+        by_need = not (cfg.sequential and self.targets[self.n] != self.targets[self.m])
+        if z[self.m] <= 0 or (by_need and cfg.price_catch_up_rest):
+            return rest_margin
+        return z[self.m] + rest_margin
 
     @property
     def finish_guard_s(self) -> float:
@@ -179,7 +192,7 @@ def _rest_board(f: Frame, reach: Mask | None, widened: int, margin: float,
         return None
     mode = "rest_other" if z[f.m] <= 0 else "catch_up"
     rest = _restricted(f, _kept_near(rest, f.near_handover, cfg.min_cells), reach)  # rule 10, then rule 5
-    allowances = (f.n_trip_allowance(margin), max(z[f.m], 0.0) + rest_margin)
+    allowances = (f.n_trip_allowance(margin), f.m_trip_allowance(rest_margin))
     # Once m is done the widening often leaves this board unchanged within the safe cells: the same mask
     # and allowances fail the same way, so they are not labelled and priced again (≈ 1 ms a step).
     key = (np.packbits(rest).tobytes(), *allowances)
@@ -262,12 +275,17 @@ def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask) -> list[C
         return [(mask, None)]
     rates = [f.p_n, f.p_m]
     labels = None if mask[f.anchor] else label_layers(mask)  # affordable prices nothing on an offered pose
-    cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells, labels)
+    switch = None
+    if cfg.switch_cost_s > 0 and f.previous is not None:
+        switch = [float(max(r[f.anchor], 0.0)) * cfg.switch_cost_s for r in rates]
+    cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells, labels,
+                             f.previous, switch)
     if cheap is mask:
         return [(mask, labels)]
     out: list[Candidate] = [(cheap, None if labels is None else restrict_labels(labels, cheap)),
                                       (mask, labels)]
     if cost > cfg.margin and cfg.waypoints:
+        # Without rule 14's switch cost: with it the 0.20:0.20 campaigns did worse (docs/validation.md).
         via, via_cost = affordable(waypoints(mask, f.valid & f.slow_both), rates, list(allowances), f.anchor,
                                    f.trips, cfg.margin, cfg.min_cells)
         if via_cost + cfg.margin < cost:

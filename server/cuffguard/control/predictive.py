@@ -118,6 +118,23 @@ other still lags: the leader keeps fatiguing until the player reacts. Additions 
    between two far regions, the player turned back and forth over such poses, −0.009). Now n's trip
    gain counts against its need + margin, in the rest board's pricing and in rule 11's trip price.
 
+13. **A catch-up trip by need is priced against the rest margin** (``price_catch_up_rest``). With equal
+   targets (the order by need), m's trip gain on a catch-up board counted against its need + margin,
+   so near the end a trip loading m by 0.01–0.015 looked free: it widens the gap n has to close, and m
+   then waits at its target for the rest of it (seed 126, 0.20:0.20: +0.011 and +0.017 that way). Now
+   it counts against the rest margin, as once m is done. With unequal targets (rule 10's sequential
+   order) m may still gain up to its need: there it did worse (0.20:0.45's mean −0.0024 → −0.0037).
+
+14. **A board change costs the player's reaction** (``switch_cost_s``). The player follows the board
+   about 0.6 s late (:class:`cuffguard.game.players.PlayerConfig`), so a region the previous board did
+   not offer is reached only after the player has gone on for that long on their course. Rule 6 priced
+   every region from where the player stands, so a player between two regions saw the board flip
+   between them at every update and oscillated over the poses between (traced 0.20:0.20 game, seed
+   106, run 17, 2026-12-18: the rest board flipped between two regions 16 rows apart for 3.7 s while
+   the done infraspinatus gained 0.002 a sample, +0.021). Now a region that does not overlap the
+   previous board's pays each group's pessimistic rate at the player's pose over ``switch_cost_s`` on
+   top of its trip gain (rule 6's waypoints do not: with it the campaigns did worse).
+
 Intensity (the lighter areas the player is drawn to) mixes closeness to the ideal ratio with speed,
 so the player prefers accurate poses without stalling the game.
 """
@@ -174,6 +191,7 @@ def predictive_balance(
     previous_needs: str | None = None,
     trips: TripModel | None = None,
     last: str | None = None,
+    previous: NDArray[np.bool_] | None = None,
 ) -> BalancerOutput:
     """Predictive balance on rate grids [1/s] (see the module docstring).
 
@@ -183,7 +201,8 @@ def predictive_balance(
     (at most ``switch_hysteresis_rel`` times the larger need), so near-equal needs do not flip the
     board between two far-apart rest regions every sample; ``trips`` (with ``config.priced_trips``
     and ``anchor``) prices the trip to every candidate pose (item 6); ``last`` is the group that
-    should finish last (item 7; :class:`PredictiveBalancer` resolves ``config.finish_last``).
+    should finish last (item 7; :class:`PredictiveBalancer` resolves ``config.finish_last``);
+    ``previous`` is the board the player was last shown (rule 14 prices a change away from it).
     """
     z = needed_fatigue(levels, targets)
     pess = rates if guard_rates is None else guard_rates
@@ -197,7 +216,7 @@ def predictive_balance(
     slow_both = slow(pess[n], z[n], margin, config.guard_s) & slow(pess[m], z[m], margin, config.guard_s)
     frame = Frame(n, m, z, rates[n], rates[m], pess[n], pess[m], valid,
                   predicted_overshoot(rates[n], rates[m], z[n], z[m], sample_time_s) if z[m] > 0 else None,
-                  slow_both, levels, sample_time_s, anchor, trips, config, targets)
+                  slow_both, levels, sample_time_s, anchor, trips, config, targets, previous)
     reach = None
     if config.safe_reach and anchor is not None:
         safe = valid & slow_both  # offered regions must be reachable through these (module docstring)
@@ -282,6 +301,7 @@ class PredictiveBalancer:
         self._last_t: float | None = None
         self._last_v: NDArray[np.float64] | None = None
         self._needs: str | None = None
+        self._board: NDArray[np.bool_] | None = None
         self._models: tuple[RateModel, RateModel | PessimisticRates] | None = None
         self._trips = TripModel.for_axes(grid.axes, config.trip_speed_rad_s, config.trip_rotation_rad_s,
                                          config.trip_path)
@@ -367,6 +387,7 @@ class PredictiveBalancer:
         guard = pess.rates(v_bundles) if pess is not nominal else rates
         anchor = None if pose is None else self.grid.axes.nearest_index(np.asarray(pose, dtype=float))
         out = predictive_balance(rates, levels, self.targets, self.grid.valid, self.config, guard,
-                                 self.params.sample_time_s, anchor, self._needs, self._trips, self._last)
-        self._needs = out.needs
+                                 self.params.sample_time_s, anchor, self._needs, self._trips, self._last,
+                                 self._board)
+        self._needs, self._board = out.needs, out.allowed
         return out

@@ -33,7 +33,11 @@ class PredictiveConfig:
     ``handover_ratio`` times the other's; ``finish_in_place`` item 11: once one group is done, the
     player's own region stays when finishing there is predicted cheaper than the trip the finish guard
     would send them on; ``price_finish_trip`` item 12: once one group is done, the other's trip gain is
-    priced against its need + margin as well."""
+    priced against its need + margin as well; ``price_catch_up_rest`` item 13: on a catch-up board by need
+    (equal targets), the resting group's trip gain is priced against the rest margin, not its need + margin;
+    ``switch_cost_s`` [s] item 14 (0: off): a region the previous board did not overlap also costs each group
+    its pessimistic rate at the player's pose over this long, the simulated player's reaction and decision
+    time (:class:`cuffguard.game.players.PlayerConfig`)."""
 
     tolerance: float = 0.15
     guard_s: float = 3.0
@@ -67,6 +71,8 @@ class PredictiveConfig:
     handover_ratio: float = 3.0
     finish_in_place: bool = True
     price_finish_trip: bool = True
+    price_catch_up_rest: bool = True
+    switch_cost_s: float = 0.6
 
     def __post_init__(self) -> None:
         if not (self.tolerance > 0 and self.guard_s >= 0 and self.margin > 0 and self.widen_factor > 1
@@ -75,7 +81,7 @@ class PredictiveConfig:
                 and self.trip_speed_rad_s > 0 and self.trip_rotation_rad_s > 0
                 and self.trip_path in ("line", "worst")
                 and self.pre_position >= 0 and self.pre_cells >= 1 and self.finish_guard_s >= 0
-                and self.handover_cells >= 0 and self.handover_ratio >= 1):
+                and self.handover_cells >= 0 and self.handover_ratio >= 1 and self.switch_cost_s >= 0):
             raise ValueError(f"invalid PredictiveConfig {self}")
 
 
