@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> dict:
 
     from cuffguard.control.balancer import ThesisBalancer
     from cuffguard.control.fatigue_grid import GridAxes
-    from cuffguard.control.predictive import PredictiveBalancer
+    from cuffguard.control.predictive_balancer import PredictiveBalancer
     from cuffguard.fatigue.muscle_groups import thesis_params
     from cuffguard.session.grid_cache import load_or_build_grid
 

@@ -29,7 +29,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from cuffguard.control.balancer import BalancerConfig, BalancerOutput, ThesisBalancer
 from cuffguard.control.fatigue_grid import StaticForceGrid, group_levels, rate_grids
-from cuffguard.control.predictive import PredictiveBalancer, PredictiveConfig
+from cuffguard.control.predictive_balancer import PredictiveBalancer
+from cuffguard.control.predictive_config import PredictiveConfig
 from cuffguard.fatigue.peternel import PeternelParams, step
 from cuffguard.game.baseline import baseline_background
 from cuffguard.game.board import Board
