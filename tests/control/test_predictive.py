@@ -25,15 +25,23 @@ def _end_game(g_i: np.ndarray, g_s: np.ndarray, supra_level: float, anchor: tupl
               **config: object):
     """One balance with the infraspinatus done (rates ``g_i``, ``g_s`` [1/s] on one layer), 5° trips from
     ``anchor``, no robustness, safe trips or waypoints (the end-game rule tests' set-up)."""
+    return _priced(g_i, g_s, (0.2, supra_level), anchor, min_cells, **config)
+
+
+def _priced(g_i: np.ndarray, g_s: np.ndarray, levels: tuple[float, float], anchor: tuple[int, int, int],
+            min_cells: int = 12, targets: dict[str, float] = TARGETS, previous: np.ndarray | None = None,
+            **config: object):
+    """One balance at fatigue ``levels`` (infraspinatus, supraspinatus) on one layer of rates ``g_i``,
+    ``g_s`` [1/s], with 5° trips from ``anchor``, no robustness, safe trips or waypoints."""
     from cuffguard.control.trips import TripModel
 
     step5 = np.radians(5.0)
     cfg = PredictiveConfig(min_cells=min_cells, ratio_min_cells=min_cells, robustness=0.0, safe_reach=False,
                            waypoints=False, **config)  # type: ignore[arg-type]
     return predictive_balance({"infraspinatus": g_i, "supraspinatus": g_s},
-                              {"infraspinatus": 0.2, "supraspinatus": supra_level}, TARGETS,
+                              {"infraspinatus": levels[0], "supraspinatus": levels[1]}, targets,
                               np.ones(g_s.shape, dtype=bool), cfg, anchor=anchor,
-                              trips=TripModel((step5, step5, step5)), sample_time_s=1 / 3)
+                              trips=TripModel((step5, step5, step5)), sample_time_s=1 / 3, previous=previous)
 
 
 def test_predicted_overshoot_by_hand() -> None:
@@ -362,8 +370,6 @@ def test_the_last_groups_trip_is_priced_once_the_other_is_done() -> None:
 
 
 def test_a_catch_up_trip_by_need_is_priced_against_the_resting_groups_rest_margin() -> None:
-    from cuffguard.control.trips import TripModel
-
     # One layer, 3 × 21 poses, equal targets. The infraspinatus needs 0.03 and rests everywhere but at
     # columns 5–7, which load it at 0.02/s; the supraspinatus needs 0.05 and loads at columns 0–3 and
     # 17–20. The player stands at column 9. Columns 0–3 are nearer, but the way there crosses the band:
@@ -373,34 +379,18 @@ def test_a_catch_up_trip_by_need_is_priced_against_the_resting_groups_rest_margi
     g_s[0, :, 0:4] = g_s[0, :, 17:21] = 0.01
     g_i = np.full((1, 3, 21), -0.001)
     g_i[0, :, 5:8] = 0.02
-    step5 = np.radians(5.0)
-
-    def balance(**config: object):
-        cfg = PredictiveConfig(min_cells=12, ratio_min_cells=12, robustness=0.0, safe_reach=False, waypoints=False,
-                               **config)  # type: ignore[arg-type]
-        return predictive_balance({"infraspinatus": g_i, "supraspinatus": g_s},
-                                  {"infraspinatus": 0.17, "supraspinatus": 0.15}, TARGETS,
-                                  np.ones(g_s.shape, dtype=bool), cfg, anchor=(0, 1, 9),
-                                  trips=TripModel((step5, step5, step5)))
-
-    old = balance(price_catch_up_rest=False)
+    levels = (0.17, 0.15)
+    old = _priced(g_i, g_s, levels, (0, 1, 9), price_catch_up_rest=False)
     assert old.mode == "catch_up" and old.needs == "supraspinatus"
     assert old.allowed[0, :, :4].all() and not old.allowed[0, :, 17:].any()
-    new = balance()
+    new = _priced(g_i, g_s, levels, (0, 1, 9))
     assert new.mode == "catch_up" and new.allowed[0, :, 17:].all() and not new.allowed[0, :, :4].any()
     # With unequal targets the order is sequential (rule 10) and the resting group may still gain its need.
-    unequal = predictive_balance({"infraspinatus": g_i, "supraspinatus": g_s},
-                                 {"infraspinatus": 0.17, "supraspinatus": 0.15},
-                                 {"infraspinatus": 0.2, "supraspinatus": 0.25}, np.ones(g_s.shape, dtype=bool),
-                                 PredictiveConfig(min_cells=12, ratio_min_cells=12, robustness=0.0, safe_reach=False,
-                                                  waypoints=False),
-                                 anchor=(0, 1, 9), trips=TripModel((step5, step5, step5)))
+    unequal = _priced(g_i, g_s, levels, (0, 1, 9), targets={"infraspinatus": 0.2, "supraspinatus": 0.25})
     assert unequal.mode == "catch_up" and unequal.allowed[0, :, :4].all()
 
 
 def test_a_board_change_is_priced_with_the_players_reaction_on_their_course() -> None:
-    from cuffguard.control.trips import TripModel
-
     # One layer, 3 × 21 poses. The infraspinatus is done; the player stands at column 10, inside a band
     # (columns 6–12) that loads it at 0.01/s. The supraspinatus, 0.004 from its target, loads slowly at
     # columns 0–3 and 17–20. The way to 17–20 crosses less of the band (≈ 0.003 against ≈ 0.006).
@@ -408,23 +398,13 @@ def test_a_board_change_is_priced_with_the_players_reaction_on_their_course() ->
     g_s[0, :, 0:4] = g_s[0, :, 17:21] = 0.002
     g_i = np.full((1, 3, 21), -0.001)
     g_i[0, :, 6:13] = 0.01
-    step5 = np.radians(5.0)
     left = np.zeros(g_s.shape, dtype=bool)
     left[0, :, :4] = True
-
-    def balance(previous: np.ndarray | None, switch_cost_s: float = 0.6):
-        cfg = PredictiveConfig(min_cells=12, ratio_min_cells=12, robustness=0.0, safe_reach=False, waypoints=False,
-                               switch_cost_s=switch_cost_s)
-        return predictive_balance({"infraspinatus": g_i, "supraspinatus": g_s},
-                                  {"infraspinatus": 0.2, "supraspinatus": 0.196}, TARGETS,
-                                  np.ones(g_s.shape, dtype=bool), cfg, anchor=(0, 1, 10),
-                                  trips=TripModel((step5, step5, step5)), previous=previous)
-
-    fresh = balance(None)
+    fresh = _end_game(g_i, g_s, 0.196, (0, 1, 10), 12)
     assert fresh.mode == "rest_other" and fresh.allowed[0, :, 17:].all() and not fresh.allowed[0, :, :4].any()
     # The player was heading for columns 0–3: turning round costs them a reaction time at 0.01/s first,
     # which makes the other way the dearer one.
-    kept = balance(left)
+    kept = _priced(g_i, g_s, (0.2, 0.196), (0, 1, 10), previous=left)
     assert kept.allowed[0, :, :4].all() and not kept.allowed[0, :, 17:].any()
-    unpriced = balance(left, switch_cost_s=0.0)
+    unpriced = _priced(g_i, g_s, (0.2, 0.196), (0, 1, 10), previous=left, switch_cost_s=0.0)
     assert unpriced.allowed[0, :, 17:].all() and not unpriced.allowed[0, :, :4].any()
