@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -69,10 +71,11 @@ def test_the_balancer_prices_each_update_against_the_board_it_returned_last(monk
     seen: list[np.ndarray | None] = []
 
     def spy(*args, **kwargs):
-        seen.append(args[11] if len(args) > 11 else kwargs.get("previous"))
+        seen.append(signature.bind(*args, **kwargs).arguments.get("previous"))
         return real(*args, **kwargs)
 
     real = predictive.predictive_balance
+    signature = inspect.signature(real)
     monkeypatch.setattr(predictive, "predictive_balance", spy)
     grid = _constant_grid(300.0, 200.0)
     bal = PredictiveBalancer(grid, PeternelParams.from_max_force([1000.0, 550.0]), TARGETS)

@@ -89,7 +89,7 @@ class Frame:
         ``config.price_catch_up_rest`` is on (rule 13): there m's gain on the way widens the gap n has to
         close, and m waits at its target for the rest of it."""
         cfg, z = self.config, self.z
-        by_need = not (cfg.sequential and self.targets[self.n] != self.targets[self.m])
+        by_need = not cfg.by_target(self.targets[self.n], self.targets[self.m])
         if z[self.m] <= 0 or (by_need and cfg.price_catch_up_rest):
             return rest_margin
         return z[self.m] + rest_margin
@@ -275,11 +275,8 @@ def _candidates(f: Frame, allowances: tuple[float, float], mask: Mask) -> list[C
         return [(mask, None)]
     rates = [f.p_n, f.p_m]
     labels = None if mask[f.anchor] else label_layers(mask)  # affordable prices nothing on an offered pose
-    switch = None
-    if cfg.switch_cost_s > 0 and f.previous is not None:
-        switch = [float(max(r[f.anchor], 0.0)) * cfg.switch_cost_s for r in rates]
     cheap, cost = affordable(mask, rates, list(allowances), f.anchor, f.trips, cfg.margin, cfg.min_cells, labels,
-                             f.previous, switch)
+                             f.previous, cfg.switch_cost_s)
     if cheap is mask:
         return [(mask, labels)]
     out: list[Candidate] = [(cheap, None if labels is None else restrict_labels(labels, cheap)),

@@ -231,7 +231,7 @@ def _order(z: Mapping[str, float], targets: Mapping[str, float], config: Predict
     (rule 10), else the one that needs more, kept by the switch hysteresis, or the one that should
     finish first when both are nearly done (rule 7) — and m the other."""
     a, b = tuple(z)
-    if config.sequential and z[a] > 0 and z[b] > 0 and targets[a] != targets[b]:
+    if config.by_target(targets[a], targets[b]) and z[a] > 0 and z[b] > 0:
         return (a, b) if targets[a] > targets[b] else (b, a)  # rule 10: the larger target first
     n, m = (a, b) if z[a] >= z[b] else (b, a)
     hysteresis = min(config.switch_hysteresis, config.switch_hysteresis_rel * z[n])

@@ -84,5 +84,10 @@ class PredictiveConfig:
                 and self.handover_cells >= 0 and self.handover_ratio >= 1 and self.switch_cost_s >= 0):
             raise ValueError(f"invalid PredictiveConfig {self}")
 
+    def by_target(self, target_a: float, target_b: float) -> bool:
+        """Whether two groups with these targets [-] are caught up in rule 10's sequential order (the larger
+        target first: ``sequential`` on and the targets unequal) rather than by need."""
+        return self.sequential and target_a != target_b
+
 
 __all__ = ["AUTO", "PredictiveConfig"]

@@ -134,7 +134,7 @@ def _per_axis_fractions(fractions: NDArray[np.float64], t_plane: NDArray[np.floa
 def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowances: list[float],
                start: tuple[int, int, int], model: TripModel, slack: float,
                min_cells: int = 1, labelled: Labelling | None = None, previous: NDArray[np.bool_] | None = None,
-               switch: list[float] | None = None) -> tuple[NDArray[np.bool_], float]:
+               switch_cost_s: float = 0.0) -> tuple[NDArray[np.bool_], float]:
     """The regions of ``mask`` (per layer, in-plane connected, ≥ ``min_cells`` cells) that the player can
     reach cheaply, and their price. A region's price is its cheapest cell's excess: the most any
     group's trip gain exceeds its allowance [-]; each region is priced by its :data:`NEAREST_PER_REGION`
@@ -143,9 +143,10 @@ def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowa
     an allowance). ``mask`` itself is returned, unpriced, when the player already stands in it
     (price 0), when no trip on this grid could exceed an allowance (early in a game; price 0) and
     when no region is big enough (price inf). ``labelled``: :func:`label_layers` of ``mask``, if the
-    caller has it. With ``previous`` (the board the player was last shown) and ``switch`` [-] per group,
-    a region that does not overlap ``previous`` costs ``switch`` on top of its trip gains (rule 14 of
-    :mod:`cuffguard.control.predictive`: the player goes on towards the old board for a reaction time)."""
+    caller has it. With ``previous`` (the board the player was last shown) and ``switch_cost_s`` [s] > 0, a
+    region that does not overlap ``previous`` also costs each group its rate at ``start`` over
+    ``switch_cost_s`` (rule 14 of :mod:`cuffguard.control.predictive`: the player goes on towards the old
+    board for a reaction time)."""
     if mask[start]:
         return mask, 0.0  # the player stands on an offered pose: no trip to price
     longest = model.longest_s(mask.shape)
@@ -161,10 +162,11 @@ def affordable(mask: NDArray[np.bool_], rates: list[NDArray[np.float64]], allowa
     ids = labels[tuple(cells.T)]
     cells, ids = _nearest_per_region(cells, ids, model.durations_s(start, cells), NEAREST_PER_REGION)
     gains = trip_gains(rates, start, cells, model)
-    if previous is not None and switch is not None:
+    if previous is not None and switch_cost_s > 0:
         kept = np.zeros(n + 1, dtype=bool)  # the regions the previous board overlaps
         kept[labels[previous & big]] = True
-        gains[:, ~kept[ids]] += np.asarray(switch, dtype=float)[:, None]
+        switch = np.array([max(float(r[start]), 0.0) * switch_cost_s for r in rates])
+        gains[:, ~kept[ids]] += switch[:, None]
     excess = np.max(gains - np.asarray(allowances, dtype=float)[:, None], axis=0).clip(min=0.0)
     price = np.full(n + 1, np.inf)
     np.minimum.at(price, ids, excess)
