@@ -106,6 +106,8 @@ def test_both_done_is_game_over_and_bad_config_raises() -> None:
     assert out.game_over and not out.allowed.any()
     with pytest.raises(ValueError):
         PredictiveConfig(tolerance=0.0)
+    with pytest.raises(ValueError, match="invalid PredictiveConfig"):
+        PredictiveConfig(switch_cost_s=-0.1)  # a reaction time cannot be negative
 
 
 def test_switch_hysteresis_shrinks_with_the_needs() -> None:
